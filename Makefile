@@ -1,0 +1,67 @@
+# AnywhereVLA: every target installs what is still missing, from nothing.
+#   make demo   run the main job on the default simulated world
+#   make test   run the test suite (offline, CPU only)
+#   make bench  measure the simulator's speed on this machine
+
+SHELL := /bin/bash
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+SYSTEM_STAMP := .venv-system-packages
+APT_PACKAGES := libusb-1.0-0 libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri ffmpeg
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= egl
+export HF_HUB_OFFLINE ?= 1
+
+# python3.12 on PATH, else a pyenv-installed 3.12.x, else a clear message.
+PYTHON312 := $(shell command -v python3.12 >/dev/null 2>&1 && python3.12 -c 'import sys' >/dev/null 2>&1 && command -v python3.12)
+ifeq ($(PYTHON312),)
+PYTHON312 := $(firstword $(wildcard $(HOME)/.pyenv/versions/3.12*/bin/python3.12) $(wildcard /usr/local/bin/python3.12))
+endif
+
+.PHONY: all install system-packages demo test bench lint clean
+
+all: install
+
+system-packages: $(SYSTEM_STAMP)
+$(SYSTEM_STAMP):
+	@missing=""; for p in $(APT_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null; then \
+	    echo "Installing system packages:$$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+	  else \
+	    echo "Missing system packages:$$missing"; \
+	    echo "Install them with: sudo apt-get install$$missing"; exit 1; \
+	  fi; \
+	fi
+	@touch $@
+
+$(VENV)/bin/python:
+	@if [ -z "$(PYTHON312)" ]; then \
+	  echo "Python 3.12 is required (LeRobot 0.6 needs >= 3.12)."; \
+	  echo "Ubuntu 24.04 / Debian 13: sudo apt-get install python3 python3-venv; elsewhere: pyenv install 3.12"; \
+	  exit 1; fi
+	$(PYTHON312) -m venv $(VENV)
+
+$(STAMP): pyproject.toml $(VENV)/bin/python | $(SYSTEM_STAMP)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -e '.[dev]'
+	@touch $@
+
+install: $(SYSTEM_STAMP) $(STAMP)
+
+demo: install
+	$(VENV)/bin/anywherevla tour --world apartment --out outputs/demo
+
+test: install
+	$(PY) -m pytest -q tests
+
+bench: install
+	$(PY) benchmarks/sim_speed.py --out outputs/bench_sim.json
+
+lint: install
+	$(VENV)/bin/ruff check anywherevla tests benchmarks
+
+clean:
+	rm -rf $(VENV) $(SYSTEM_STAMP) outputs

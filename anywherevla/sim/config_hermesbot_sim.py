@@ -1,0 +1,39 @@
+"""Configuration of the simulated HermesBot, LeRobot robot type ``hermesbot_sim``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from lerobot.robots import RobotConfig
+
+from anywherevla.sim.params import SimulationParams
+
+
+@RobotConfig.register_subclass("hermesbot_sim")
+@dataclass
+class HermesBotSimConfig(RobotConfig):
+    # A built-in world's name (`anywherevla worlds`) or the path of a world file.
+    world: str = "apartment"
+    # With a seed, the objects go to random support surfaces; the same world and seed give the same scene.
+    seed: int | None = None
+    # Objects are placed on surfaces within this distance of the start (metres); None: anywhere.
+    spawn_radius_m: float | None = None
+    # Control rate: every `send_action` advances simulated time by 1 / fps (the data set's 15 fps).
+    fps: int = 15
+    # Include the base velocities `x.vel` (m/s) and `theta.vel` (deg/s) in observations and actions.
+    # The paper's manipulation data set is arm-only: state (6,) and action (6,).
+    use_base: bool = True
+    # The VLA cameras rendered for the policy (640x480 RGB each).
+    camera_names: list[str] = field(default_factory=lambda: ["wrist", "base", "third_person"])
+    # Like the SO-101 follower: cap on the change of a joint target per action (degrees); None: no cap.
+    max_relative_target: float | dict[str, float] | None = None
+    # Physics and sensor noise.
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.fps <= 0:
+            raise ValueError(f"fps must be positive, got {self.fps}")
+        unknown = set(self.camera_names) - {"wrist", "base", "third_person"}
+        if unknown:
+            raise ValueError(f"unknown camera {sorted(unknown)}; the simulator has wrist, base, third_person")

@@ -39,6 +39,18 @@ class SimClock:
             self._sim.step(duration_s)
 
 
+class SimulatedCamera:
+    """One of the VLA cameras, rendered by MuJoCo on request (LeRobot robots expose a `cameras` dict)."""
+
+    def __init__(self, robot: HermesBotSim, name: str, fps: int):
+        self._robot = robot
+        self.name = name
+        self.width, self.height, self.fps = CAMERA_WIDTH, CAMERA_HEIGHT, fps
+
+    def read(self):
+        return self._robot.simulation.render(self.name)
+
+
 class HermesBotSim(Robot):
     config_class = HermesBotSimConfig
     name = "hermesbot_sim"
@@ -48,6 +60,7 @@ class HermesBotSim(Robot):
         self.config = config
         self.simulation = None
         self.clock: SimClock | None = None
+        self.cameras = {name: SimulatedCamera(self, name, config.fps) for name in config.camera_names}
 
     # ----- features -------------------------------------------------------------------------------
     @property
@@ -103,18 +116,18 @@ class HermesBotSim(Robot):
             v, w = sim.measured_base_velocity
             obs["x.vel"] = float(v)
             obs["theta.vel"] = math.degrees(w)
-        for name in self.config.camera_names:
-            obs[name] = sim.render(name)
+        for name, camera in self.cameras.items():
+            obs[name] = camera.read()
         return obs
 
     @check_if_not_connected
     def send_action(self, action: RobotAction) -> RobotAction:
         """Apply joint targets (and base velocities), then run one control period of physics."""
         sim = self.simulation
-        goal = {k.removesuffix(".pos"): float(v) for k, v in action.items() if k.endswith(".pos")}
-        unknown = set(goal) - set(MOTORS)
+        unknown = set(action) - set(self.action_features)
         if unknown:
-            raise KeyError(f"unknown action keys {sorted(unknown)}; expected {sorted(self.action_features)}")
+            raise ValueError(f"unknown action keys {sorted(unknown)}; this robot takes {list(self.action_features)}")
+        goal = {k.removesuffix(".pos"): float(v) for k, v in action.items() if k.endswith(".pos")}
         if self.config.max_relative_target is not None:
             present = sim.arm_positions_deg()
             goal_present = {m: (g, present[m]) for m, g in goal.items()}

@@ -60,7 +60,7 @@ class HermesBotGeometry:
     wrist_m: float = 0.064
     tool_m: float = 0.098
     gripper_max_half_gap_m: float = 0.045
-    arm_servo_kp: float = 120.0  # N m / rad
+    arm_servo_kp: float = 50.0  # N m / rad
     arm_servo_max_torque_nm: float = 2.9  # STS3215 stall torque at 12 V
     gripper_kp: float = 400.0  # N / m
     gripper_max_force_n: float = 15.0
@@ -258,7 +258,7 @@ def _arm_body(g: HermesBotGeometry) -> str:
     arm = f'contype="{_ARM}" conaffinity="{_WORLD | _OBJECT}"'
     finger = f'contype="{_FINGER}" conaffinity="{_WORLD | _OBJECT}"'
     limits = {k: tuple(math.radians(x) for x in v) for k, v in ARM_LIMITS_DEG.items()}
-    joint = 'damping="3.0" armature="0.03" frictionloss="0.02"'
+    joint = 'damping="1.2" armature="0.01" frictionloss="0.02"'
     fx, fz = g.shoulder_offset_m
     gap = g.gripper_max_half_gap_m
     pad = 'friction="1.5 0.02 0.002" condim="4" solref="0.004 1"'

@@ -192,20 +192,31 @@ def build_mjcf(world: World, geometry: HermesBotGeometry | None = None, timestep
 def _furniture_body(f, static: str) -> str:
     sx, sy, sz = f.size_m
     rgba = {
-        "table": "0.55 0.38 0.22 1", "desk": "0.6 0.45 0.3 1", "shelf": "0.45 0.35 0.25 1",
-        "counter": "0.8 0.8 0.78 1", "cabinet": "0.65 0.55 0.45 1", "chair": "0.3 0.3 0.35 1",
-        "sofa": "0.35 0.45 0.55 1", "bed": "0.75 0.7 0.8 1",
+        "table": "0.55 0.38 0.22 1",
+        "desk": "0.6 0.45 0.3 1",
+        "shelf": "0.45 0.35 0.25 1",
+        "counter": "0.8 0.8 0.78 1",
+        "cabinet": "0.65 0.55 0.45 1",
+        "chair": "0.3 0.3 0.35 1",
+        "sofa": "0.35 0.45 0.55 1",
+        "bed": "0.75 0.7 0.8 1",
     }[f.type]
     parts = []
     if FURNITURE_TYPES[f.type]["legs"]:
         slab = 0.04
-        parts.append(f'<geom name="furniture_{f.name}_top" type="box" pos="0 0 {sz - slab / 2:.6g}" size="{_v((sx / 2, sy / 2, slab / 2))}" rgba="{rgba}" {static}/>')
+        parts.append(
+            f'<geom name="furniture_{f.name}_top" type="box" pos="0 0 {sz - slab / 2:.6g}" size="{_v((sx / 2, sy / 2, slab / 2))}" rgba="{rgba}" {static}/>'
+        )
         leg_h = (sz - slab) / 2
         for k, (lx, ly) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
             pos = (lx * (sx / 2 - 0.05), ly * (sy / 2 - 0.05), leg_h)
-            parts.append(f'<geom name="furniture_{f.name}_leg{k}" type="box" pos="{_v(pos)}" size="{_v((0.025, 0.025, leg_h))}" rgba="{rgba}" {static}/>')
+            parts.append(
+                f'<geom name="furniture_{f.name}_leg{k}" type="box" pos="{_v(pos)}" size="{_v((0.025, 0.025, leg_h))}" rgba="{rgba}" {static}/>'
+            )
     else:
-        parts.append(f'<geom name="furniture_{f.name}" type="box" pos="0 0 {sz / 2:.6g}" size="{_v((sx / 2, sy / 2, sz / 2))}" rgba="{rgba}" {static}/>')
+        parts.append(
+            f'<geom name="furniture_{f.name}" type="box" pos="0 0 {sz / 2:.6g}" size="{_v((sx / 2, sy / 2, sz / 2))}" rgba="{rgba}" {static}/>'
+        )
     return f'<body name="furniture_{f.name}" pos="{_v((*f.center, 0.0))}" quat="{_yaw_quat(f.yaw_deg)}">{"".join(parts)}</body>'
 
 
@@ -221,8 +232,12 @@ def _robot_body(world: World, g: HermesBotGeometry) -> str:
         f'<geom name="place_box_floor" type="box" pos="{_v((box_x, box_y, deck + 0.0125))}" size="{_v((bx / 2 + wall, by / 2 + wall, 0.0025))}" rgba="0.1 0.25 0.85 1" {base}/>'
     ]
     for k, (dx, dy, hx, hy) in enumerate(
-        ((bx / 2 + wall / 2, 0, wall / 2, by / 2 + wall), (-bx / 2 - wall / 2, 0, wall / 2, by / 2 + wall),
-         (0, by / 2 + wall / 2, bx / 2, wall / 2), (0, -by / 2 - wall / 2, bx / 2, wall / 2))
+        (
+            (bx / 2 + wall / 2, 0, wall / 2, by / 2 + wall),
+            (-bx / 2 - wall / 2, 0, wall / 2, by / 2 + wall),
+            (0, by / 2 + wall / 2, bx / 2, wall / 2),
+            (0, -by / 2 - wall / 2, bx / 2, wall / 2),
+        )
     ):
         box_parts.append(
             f'<geom name="place_box_wall{k}" type="box" pos="{_v((box_x + dx, box_y + dy, deck + 0.01 + bz / 2))}" '
@@ -268,19 +283,19 @@ def _arm_body(g: HermesBotGeometry) -> str:
     return f"""<body name="arm_base" pos="{ax} {ay} {g.deck_height_m + 0.01:.6g}">
         <geom name="arm_base" type="box" pos="0 0 0.015" size="0.045 0.045 0.015" mass="0.147" rgba="0.95 0.95 0.95 1" {arm}/>
         <body name="shoulder" pos="0 0 0.03">
-          <joint name="shoulder_pan" axis="0 0 1" range="{_v(limits['shoulder_pan'])}" {joint}/>
+          <joint name="shoulder_pan" axis="0 0 1" range="{_v(limits["shoulder_pan"])}" {joint}/>
           <geom name="shoulder" type="cylinder" pos="0 0 0.012" size="0.035 0.012" mass="0.100" rgba="0.95 0.95 0.95 1" {arm}/>
           <body name="upper_arm" pos="{fx} 0 {fz - 0.03:.6g}">
-            <joint name="shoulder_lift" axis="0 1 0" range="{_v(limits['shoulder_lift'])}" {joint}/>
+            <joint name="shoulder_lift" axis="0 1 0" range="{_v(limits["shoulder_lift"])}" {joint}/>
             <geom name="upper_arm" type="capsule" fromto="0 0 0 0 0 {g.upper_arm_m}" size="0.02" mass="0.103" rgba="0.95 0.95 0.95 1" {arm}/>
             <body name="lower_arm" pos="0 0 {g.upper_arm_m}">
-              <joint name="elbow_flex" axis="0 1 0" range="{_v(limits['elbow_flex'])}" {joint}/>
+              <joint name="elbow_flex" axis="0 1 0" range="{_v(limits["elbow_flex"])}" {joint}/>
               <geom name="lower_arm" type="capsule" fromto="0 0 0 0 0 {g.forearm_m}" size="0.018" mass="0.104" rgba="0.95 0.95 0.95 1" {arm}/>
               <body name="wrist" pos="0 0 {g.forearm_m}">
-                <joint name="wrist_flex" axis="0 1 0" range="{_v(limits['wrist_flex'])}" {joint}/>
+                <joint name="wrist_flex" axis="0 1 0" range="{_v(limits["wrist_flex"])}" {joint}/>
                 <geom name="wrist" type="capsule" fromto="0 0 0 0 0 {g.wrist_m}" size="0.017" mass="0.079" rgba="0.95 0.95 0.95 1" {arm}/>
                 <body name="gripper" pos="0 0 {g.wrist_m}">
-                  <joint name="wrist_roll" axis="0 0 1" range="{_v(limits['wrist_roll'])}" {joint}/>
+                  <joint name="wrist_roll" axis="0 0 1" range="{_v(limits["wrist_roll"])}" {joint}/>
                   <geom name="gripper_palm" type="box" pos="0 0 0.012" size="0.02 {gap + 0.012:.6g} 0.012" mass="0.087" rgba="0.2 0.2 0.2 1" {arm}/>
                   <site name="tcp" pos="0 0 {g.tool_m}" size="0.005"/>
                   <camera name="wrist" pos="-0.045 0 0.02" xyaxes="0 1 0 1 0 0" fovy="70"/>

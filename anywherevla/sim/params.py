@@ -46,5 +46,3 @@ class SimulationParams:
     lidar: LidarModel = field(default_factory=LidarModel)
     depth_noise_at_1m_m: float = 0.004
     settle_time_s: float = 0.5
-
-

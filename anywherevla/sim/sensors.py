@@ -5,6 +5,7 @@ model's current geometry) and RGB-D / instance cameras rendered by MuJoCo.
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 import open3d as o3d
@@ -68,13 +69,21 @@ class GeometrySet:
 class LidarSimulator:
     """Casts the VLP-16's rays against static geometry (built once) and moving geometry (per scan)."""
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, lidar_site: str, spec: LidarModel,
-                 exclude_geoms: tuple[str, ...] = ()):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        lidar_site: str,
+        spec: LidarModel,
+        exclude_geoms: tuple[str, ...] = (),
+    ):
         self.model = model
         self.spec = spec
         self.site_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, lidar_site)
         excluded = {mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in exclude_geoms}
-        visible = [g for g in range(model.ngeom) if g not in excluded and model.geom_contype[g] | model.geom_conaffinity[g]]
+        visible = [
+            g for g in range(model.ngeom) if g not in excluded and model.geom_contype[g] | model.geom_conaffinity[g]
+        ]
         # geoms welded to the world never move: their scene is built once
         body = model.geom_bodyid
         static = [g for g in visible if model.body_weldid[body[g]] == 0 and model.body_mocapid[body[g]] < 0]
@@ -87,15 +96,17 @@ class LidarSimulator:
         az, el = np.meshgrid(azim, elev)  # (rings, azimuths)
         self.ring = np.repeat(np.arange(spec.num_rings, dtype=np.uint8)[:, None], len(azim), axis=1).ravel()
         self.azimuth_deg = np.degrees(az).astype(np.float32).ravel()
-        self.directions = np.stack(
-            [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1
-        ).reshape(-1, 3)
+        self.directions = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1).reshape(
+            -1, 3
+        )
 
     @property
     def num_rays(self) -> int:
         return len(self.directions)
 
-    def scan(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def scan(
+        self, data: mujoco.MjData, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Points in the LiDAR frame, their ring, azimuth (deg) and the MuJoCo geom each one hit."""
         origin = data.site_xpos[self.site_id]
         rot = data.site_xmat[self.site_id].reshape(3, 3)
@@ -156,8 +167,13 @@ class CameraRenderer:
         self.renderer.close()
 
 
-def noisy_depth(depth_m: np.ndarray, rng: np.random.Generator, min_m: float = 0.28, max_m: float = 10.0,
-                noise_at_1m_m: float = 0.004) -> np.ndarray:
+def noisy_depth(
+    depth_m: np.ndarray,
+    rng: np.random.Generator,
+    min_m: float = 0.28,
+    max_m: float = 10.0,
+    noise_at_1m_m: float = 0.004,
+) -> np.ndarray:
     """D435-like depth: error growing with the square of the distance, 1 mm steps, 0 outside the range."""
     sigma = 0.001 + noise_at_1m_m * depth_m**2
     noisy = depth_m + rng.normal(size=depth_m.shape).astype(np.float32) * sigma

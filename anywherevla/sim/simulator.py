@@ -7,6 +7,7 @@ it talks to the ``hermesbot_sim`` LeRobot robot, which wraps it behind the commo
 from __future__ import annotations
 
 import math
+
 import mujoco
 import numpy as np
 
@@ -19,6 +20,7 @@ from anywherevla.sim.model import (
     build_mjcf,
     nav_camera_intrinsics,
 )
+from anywherevla.sim.params import SimulationParams
 from anywherevla.sim.sensors import (
     CameraRenderer,
     LidarSimulator,
@@ -26,7 +28,6 @@ from anywherevla.sim.sensors import (
     mujoco_camera_to_optical,
     noisy_depth,
 )
-from anywherevla.sim.params import SimulationParams
 from anywherevla.sim.world import World
 
 # Arm pose after reset, in degrees: folded back over the deck, out of the way of the base's motion.
@@ -34,15 +35,20 @@ STOW_POSE_DEG = {
     "shoulder_pan": 0.0,
     "shoulder_lift": -100.0,
     "elbow_flex": 97.0,
-    "wrist_flex": 60.0,
+    "wrist_flex": -95.0,
     "wrist_roll": 0.0,
     "gripper": 0.0,
 }
 
 
 class HermesBotSimulation:
-    def __init__(self, world: World, params: SimulationParams | None = None, seed: int = 0,
-                 geometry: HermesBotGeometry | None = None):
+    def __init__(
+        self,
+        world: World,
+        params: SimulationParams | None = None,
+        seed: int = 0,
+        geometry: HermesBotGeometry | None = None,
+    ):
         self.world = world
         self.params = params or SimulationParams()
         self.geometry = geometry or HermesBotGeometry()
@@ -60,15 +66,27 @@ class HermesBotSimulation:
     def _ids(self) -> None:
         m = self.model
         name = mujoco.mj_name2id
-        self._qpos_base = [m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("base_x", "base_y", "base_yaw")]
-        self._qvel_base = [m.jnt_dofadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("base_x", "base_y", "base_yaw")]
-        self._act = {a: name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a) for a in ("base_x", "base_y", "base_yaw", *ARM_JOINTS, "finger_left", "finger_right")}
-        self._arm_qpos = {j: m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in (*ARM_JOINTS, "finger_left", "finger_right")}
+        self._qpos_base = [
+            m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("base_x", "base_y", "base_yaw")
+        ]
+        self._qvel_base = [
+            m.jnt_dofadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in ("base_x", "base_y", "base_yaw")
+        ]
+        self._act = {
+            a: name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+            for a in ("base_x", "base_y", "base_yaw", *ARM_JOINTS, "finger_left", "finger_right")
+        }
+        self._arm_qpos = {
+            j: m.jnt_qposadr[name(m, mujoco.mjtObj.mjOBJ_JOINT, j)]
+            for j in (*ARM_JOINTS, "finger_left", "finger_right")
+        }
         self._base_body = name(m, mujoco.mjtObj.mjOBJ_BODY, "base")
         self._tcp_site = name(m, mujoco.mjtObj.mjOBJ_SITE, "tcp")
         self._lidar_site = name(m, mujoco.mjtObj.mjOBJ_SITE, "lidar")
         self._object_bodies = [name(m, mujoco.mjtObj.mjOBJ_BODY, f"object_{i}") for i in range(len(self.world.objects))]
-        self._person_mocap = [m.body_mocapid[name(m, mujoco.mjtObj.mjOBJ_BODY, f"person_{k}")] for k in range(len(self.world.people))]
+        self._person_mocap = [
+            m.body_mocapid[name(m, mujoco.mjtObj.mjOBJ_BODY, f"person_{k}")] for k in range(len(self.world.people))
+        ]
         # geom id -> instance label for the segmentation images (0 = not an object)
         self.geom_instance = np.zeros(m.ngeom + 1, dtype=np.int32)
         for i in range(len(self.world.objects)):
@@ -159,7 +177,9 @@ class HermesBotSimulation:
         w = qv[self._qvel_base[2]]
         wheels = np.array([v - w * g.track_m / 2, v + w * g.track_m / 2]) / g.wheel_radius_m  # left, right
         if np.any(wheels != 0.0):
-            wheels = wheels * self._wheel_scale + self.rng.normal(0.0, self.params.odometry_wheel_speed_noise_std_radps, 2)
+            wheels = wheels * self._wheel_scale + self.rng.normal(
+                0.0, self.params.odometry_wheel_speed_noise_std_radps, 2
+            )
         v_m = g.wheel_radius_m * (wheels[0] + wheels[1]) / 2
         w_m = g.wheel_radius_m * (wheels[1] - wheels[0]) / g.track_m
         self._measured_velocity = (v_m, w_m)
@@ -221,8 +241,8 @@ class HermesBotSimulation:
         m = self.model
         joint = m.body_jntadr[self._object_bodies[index]]
         adr, dof = m.jnt_qposadr[joint], m.jnt_dofadr[joint]
-        self.data.qpos[adr:adr + 3] = xyz
-        self.data.qvel[dof:dof + 6] = 0.0
+        self.data.qpos[adr : adr + 3] = xyz
+        self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     def _move_people(self) -> None:

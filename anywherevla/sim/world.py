@@ -365,7 +365,9 @@ def parse_world(data: Any, source: str = "<memory>") -> World:
 
     robot_data = v.mapping(data["robot"], "robot", _ROBOT_KEYS, required={"start"})
     start_data = v.mapping(robot_data["start"], "robot.start", _START_KEYS, required={"xy"})
-    start = RobotStart(v.point(start_data["xy"], "robot.start.xy"), v.number(start_data.get("yaw_deg", 0.0), "robot.start.yaw_deg"))
+    start = RobotStart(
+        v.point(start_data["xy"], "robot.start.xy"), v.number(start_data.get("yaw_deg", 0.0), "robot.start.yaw_deg")
+    )
     people = tuple(_parse_person(v, entry, i, rooms) for i, entry in enumerate(v.seq(data.get("people", []), "people")))
 
     world = World(
@@ -386,7 +388,11 @@ def parse_world(data: Any, source: str = "<memory>") -> World:
 def _parse_room(v: _Validator, data, i) -> Room:
     entry = f"rooms[{i}]"
     v.mapping(data, entry, _ROOM_KEYS, required=_ROOM_KEYS)
-    room = Room(v.string(data["name"], f"{entry}.name"), v.point(data["min"], f"{entry}.min"), v.point(data["max"], f"{entry}.max"))
+    room = Room(
+        v.string(data["name"], f"{entry}.name"),
+        v.point(data["min"], f"{entry}.min"),
+        v.point(data["max"], f"{entry}.max"),
+    )
     if not (room.min[0] < room.max[0] and room.min[1] < room.max[1]):
         v.fail(f"{entry} ({room.name})", "min must be below max on both axes")
     return room
@@ -408,7 +414,13 @@ def _parse_furniture(v: _Validator, data, i) -> Furniture:
     size = v.vector(data["size_m"], f"{entry}.size_m", 3)
     if min(size) <= 0:
         v.fail(f"{entry} ({name})", "size_m must be positive on every axis")
-    return Furniture(name, kind, v.point(data["center"], f"{entry}.center"), size, v.number(data.get("yaw_deg", 0.0), f"{entry}.yaw_deg"))
+    return Furniture(
+        name,
+        kind,
+        v.point(data["center"], f"{entry}.center"),
+        size,
+        v.number(data.get("yaw_deg", 0.0), f"{entry}.yaw_deg"),
+    )
 
 
 def _parse_object(v: _Validator, data, i, furniture: dict[str, Furniture]) -> WorldObject:
@@ -435,7 +447,10 @@ def _parse_object(v: _Validator, data, i, furniture: dict[str, Furniture]) -> Wo
 def _parse_person(v: _Validator, data, i, rooms) -> Person:
     entry = f"people[{i}]"
     v.mapping(data, entry, _PERSON_KEYS, required={"waypoints"})
-    points = tuple(v.point(p, f"{entry}.waypoints[{k}]") for k, p in enumerate(v.seq(data["waypoints"], f"{entry}.waypoints", min_len=2)))
+    points = tuple(
+        v.point(p, f"{entry}.waypoints[{k}]")
+        for k, p in enumerate(v.seq(data["waypoints"], f"{entry}.waypoints", min_len=2))
+    )
     for k, p in enumerate(points):
         if not any(r.contains(p) for r in rooms):
             v.fail(entry, f"waypoint {k} {list(p)} is outside every room")
@@ -448,7 +463,10 @@ def _check_robot_start(v: _Validator, world: World) -> None:
         v.fail("robot.start", f"xy {list(world.robot.xy)} is outside every room")
     for f in world.furniture:
         if _distance_to_polygon(start, f.footprint()) < ROBOT_RADIUS_M:
-            v.fail("robot.start", f"the robot (radius {ROBOT_RADIUS_M} m) at {list(world.robot.xy)} overlaps furniture '{f.name}'")
+            v.fail(
+                "robot.start",
+                f"the robot (radius {ROBOT_RADIUS_M} m) at {list(world.robot.xy)} overlaps furniture '{f.name}'",
+            )
     for wall in world.walls():
         center, half = wall.box()
         corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half + center
@@ -544,9 +562,13 @@ def compute_walls(rooms, doors, source: str = "<memory>") -> list[WallSegment]:
             if abs(across - c) <= DOOR_ON_WALL_TOLERANCE_M and any(a - 1e-9 <= along <= b + 1e-9 for a, b, *_ in ivs):
                 hits.append((key, along))
         if not hits:
-            raise WorldError(source, f"doors[{i}] at {list(door.at)}", "is on no wall (no room boundary passes through it)")
+            raise WorldError(
+                source, f"doors[{i}] at {list(door.at)}", "is on no wall (no room boundary passes through it)"
+            )
         if len(hits) > 1:
-            raise WorldError(source, f"doors[{i}] at {list(door.at)}", "lies on a corner of two walls; move it along one wall")
+            raise WorldError(
+                source, f"doors[{i}] at {list(door.at)}", "lies on a corner of two walls; move it along one wall"
+            )
         key, along = hits[0]
         lo, hi = along - door.width_m / 2, along + door.width_m / 2
         cut = []
@@ -555,7 +577,9 @@ def compute_walls(rooms, doors, source: str = "<memory>") -> list[WallSegment]:
                 cut.append((a, b, ja, jb))
                 continue
             if lo < a - 1e-9 or hi > b + 1e-9:
-                raise WorldError(source, f"doors[{i}] at {list(door.at)}", f"width {door.width_m} m is wider than its wall")
+                raise WorldError(
+                    source, f"doors[{i}] at {list(door.at)}", f"width {door.width_m} m is wider than its wall"
+                )
             if lo - a > 1e-6:
                 cut.append((a, lo, ja, True))
             if b - hi > 1e-6:

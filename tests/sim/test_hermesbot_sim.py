@@ -3,11 +3,11 @@ import sys
 
 import numpy as np
 import pytest
+from lerobot.robots import RobotConfig
+from lerobot.robots.utils import make_robot_from_config
 
 from anywherevla.robots.interface import MobileManipulator
 from anywherevla.sim import HermesBotSim, HermesBotSimConfig
-from lerobot.robots import RobotConfig
-from lerobot.robots.utils import make_robot_from_config
 
 MOTORS = ["shoulder_pan", "shoulder_lift", "elbow_flex", "wrist_flex", "wrist_roll", "gripper"]
 

@@ -87,9 +87,15 @@ def test_gripper_holds_a_bottle_while_lifting():
     tcp = probe.tcp_position()
     probe.close()
     bottle_center_z = tcp[2] - 0.05  # grasp the upper part of a 0.22 m bottle
-    stand = {"name": "stand", "type": "cabinet", "center": [float(tcp[0]) + 0.03, float(tcp[1])],
-             "size_m": [0.12, 0.12, float(bottle_center_z - 0.11)]}
-    world = parse_world(one_room_world(furniture=[stand], objects=[{"class": "bottle", "on": "stand", "offset_m": [-0.03, 0.0]}]))
+    stand = {
+        "name": "stand",
+        "type": "cabinet",
+        "center": [float(tcp[0]) + 0.03, float(tcp[1])],
+        "size_m": [0.12, 0.12, float(bottle_center_z - 0.11)],
+    }
+    world = parse_world(
+        one_room_world(furniture=[stand], objects=[{"class": "bottle", "on": "stand", "offset_m": [-0.03, 0.0]}])
+    )
     sim = HermesBotSimulation(world)
     sim.set_arm_targets({**GRASP_POSE, "gripper": 100})
     sim.step(2.0)

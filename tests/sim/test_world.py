@@ -45,7 +45,11 @@ def _error(data) -> WorldError:
 
 
 def test_unknown_key_is_named():
-    err = _error(one_room_world(furniture=[{"name": "t", "type": "table", "center": [4, 2], "size_m": [1, 1, 0.7], "colour": "red"}]))
+    err = _error(
+        one_room_world(
+            furniture=[{"name": "t", "type": "table", "center": [4, 2], "size_m": [1, 1, 0.7], "colour": "red"}]
+        )
+    )
     assert err.source == "bad.yaml" and "furniture[0]" in err.entry and "colour" in err.reason
 
 
@@ -77,16 +81,26 @@ def test_door_on_no_wall():
 
 
 def test_robot_start_inside_obstacle():
-    err = _error(one_room_world(furniture=[{"name": "sofa", "type": "sofa", "center": [2.3, 2], "size_m": [1, 1, 0.8]}]))
+    err = _error(
+        one_room_world(furniture=[{"name": "sofa", "type": "sofa", "center": [2.3, 2], "size_m": [1, 1, 0.8]}])
+    )
     assert err.entry == "robot.start" and "sofa" in err.reason
     err = _error(one_room_world(robot={"start": {"xy": [0.1, 2.0]}}))
     assert err.entry == "robot.start" and "wall" in err.reason
 
 
 def test_unknown_types_and_classes():
-    assert "unknown furniture type" in _error(one_room_world(furniture=[{"name": "x", "type": "piano", "center": [4, 2], "size_m": [1, 1, 1]}])).reason
+    assert (
+        "unknown furniture type"
+        in _error(
+            one_room_world(furniture=[{"name": "x", "type": "piano", "center": [4, 2], "size_m": [1, 1, 1]}])
+        ).reason
+    )
     furniture = [{"name": "t", "type": "table", "center": [4, 2], "size_m": [1, 1, 0.7]}]
-    assert "unknown object class" in _error(one_room_world(furniture=furniture, objects=[{"class": "phone", "on": "t"}])).reason
+    assert (
+        "unknown object class"
+        in _error(one_room_world(furniture=furniture, objects=[{"class": "phone", "on": "t"}])).reason
+    )
 
 
 def test_errors_from_a_file_name_the_file(tmp_path):

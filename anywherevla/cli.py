@@ -1,0 +1,92 @@
+"""The `anywherevla` command.
+
+Exit codes: 0 success, 1 task not achieved, 2 bad input or usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+EXIT_OK, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors: exit 2 with the usage
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="anywherevla", description="Language-conditioned exploration and mobile manipulation.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    worlds = sub.add_parser("worlds", help="list the built-in simulated worlds")
+    worlds.add_argument("--json", action="store_true", help="machine-readable output")
+
+    tour = sub.add_parser("tour", help="drive the simulated robot through every room and draw what it saw")
+    tour.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    tour.add_argument("--seed", type=int, default=None, help="randomise object placement with this seed")
+    tour.add_argument("--out", default="outputs/tour", help="output folder for tour.png and tour.json")
+    tour.add_argument("--max-sim-time", type=float, default=300.0, help="stop after this many simulated seconds")
+    tour.add_argument("--quiet", action="store_true", help="no progress bar")
+    return parser
+
+
+def _cmd_worlds(args) -> int:
+    from anywherevla.sim.world import builtin_worlds, load_world
+
+    rows = []
+    for name in builtin_worlds():
+        w = load_world(name)
+        lo, hi = w.bounds()
+        rows.append(
+            {
+                "name": name,
+                "rooms": len(w.rooms),
+                "area_m2": round(w.area_m2, 1),
+                "size_m": [round(float(x), 1) for x in hi - lo],
+                "furniture": len(w.furniture),
+                "objects": len(w.objects),
+                "people": len(w.people),
+            }
+        )
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    else:
+        print(f"{'world':<12}{'rooms':>6}{'area m2':>9}{'size m':>13}{'furniture':>10}{'objects':>8}{'people':>7}")
+        for r in rows:
+            size = "x".join(f"{x:g}" for x in r["size_m"])
+            print(
+                f"{r['name']:<12}{r['rooms']:>6}{r['area_m2']:>9}{size:>13}{r['furniture']:>10}{r['objects']:>8}{r['people']:>7}"
+            )
+    return EXIT_OK
+
+
+def _cmd_tour(args) -> int:
+    from anywherevla.sim.tour import run_tour
+
+    result = run_tour(
+        args.world, args.out, seed=args.seed, max_sim_time_s=args.max_sim_time, show_progress=not args.quiet
+    )
+    print(json.dumps(result.to_dict(), indent=2))
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    args = build_parser().parse_args(argv)
+    from anywherevla.sim.world import WorldError
+
+    try:
+        return {"worlds": _cmd_worlds, "tour": _cmd_tour}[args.command](args)
+    except WorldError as err:
+        print(f"anywherevla: bad world: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

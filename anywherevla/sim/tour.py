@@ -114,7 +114,7 @@ def room_order(world: World) -> list[int]:
     return order
 
 
-def _room_viewpoint(world, room, clearance, lo) -> np.ndarray:
+def room_viewpoint(world, room, clearance, lo) -> np.ndarray:
     """The point of a room farthest from any obstacle."""
     masked = np.where(_room_mask(room, clearance.shape, lo), clearance, -1.0)
     r, c = np.unravel_index(np.argmax(masked), masked.shape)
@@ -170,12 +170,12 @@ def run_tour(
     progress = _progress(len(order), show_progress)
     for room_index in order:
         room = world.rooms[room_index]
-        goal = _room_viewpoint(world, room, clearance, lo)
+        goal = room_viewpoint(world, room, clearance, lo)
         pose = sim.true_pose()
         path = plan_path(free, lo, (pose.x, pose.y), goal)
         if path is not None:
-            _follow(robot, sim, path, record_sensors, max_sim_time_s)
-        _look_around(robot, sim, record_sensors)
+            follow_path(robot, sim, path, record_sensors, max_sim_time_s)
+        look_around(robot, sim, record_sensors)
         visited.append(room.name)
         progress(room.name)
         if robot.clock.now() > max_sim_time_s:
@@ -213,7 +213,7 @@ def _progress(total: int, enabled: bool):
     return update
 
 
-def _follow(robot, sim, path, record, max_sim_time_s, lookahead_m=0.5, v_max=0.3, w_max=0.8):
+def follow_path(robot, sim, path, record, max_sim_time_s, lookahead_m=0.5, v_max=0.3, w_max=0.8):
     """Pure pursuit along the path on the true pose (the tour is a simulator tool)."""
     goal = path[-1]
     stalled_since, last_xy = robot.clock.now(), None
@@ -239,7 +239,7 @@ def _follow(robot, sim, path, record, max_sim_time_s, lookahead_m=0.5, v_max=0.3
     robot.stop_base()
 
 
-def _look_around(robot, sim, record, w=0.8):
+def look_around(robot, sim, record, w=0.8):
     """One turn in place so the LiDAR and the camera see the whole room."""
     turned, last = 0.0, sim.true_pose().yaw
     while turned < 2 * math.pi:

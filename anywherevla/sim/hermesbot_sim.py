@@ -18,9 +18,10 @@ from lerobot.robots import Robot
 from lerobot.robots.utils import ensure_safe_goal_position
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
 
+from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
 from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
-from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, MOTORS
+from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH
 
 logger = logging.getLogger(__name__)
 

@@ -11,15 +11,9 @@ import math
 import mujoco
 import numpy as np
 
+from anywherevla.robots.hermesbot_description import ARM_JOINTS, HermesBotGeometry
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
-from anywherevla.sim.model import (
-    ARM_JOINTS,
-    CAMERA_HEIGHT,
-    CAMERA_WIDTH,
-    HermesBotGeometry,
-    build_mjcf,
-    nav_camera_intrinsics,
-)
+from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, build_mjcf, nav_camera_intrinsics
 from anywherevla.sim.params import SimulationParams
 from anywherevla.sim.sensors import (
     CameraRenderer,

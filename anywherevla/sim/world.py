@@ -25,6 +25,10 @@ WALL_THICKNESS_M = 0.10
 DOOR_ON_WALL_TOLERANCE_M = 0.05
 # Footprint radius of HermesBot used to check that the start pose is free (DESIGN.md: robot radius 0.28 m).
 ROBOT_RADIUS_M = 0.28
+# Randomised objects lie at most this far inside a support's edge: within the SO-101's reach from there.
+OBJECT_EDGE_BAND_M = 0.13
+# The four edges of a furniture top, as (axis of the edge's normal, side).
+_EDGES = ((0, 1), (0, -1), (1, 1), (1, -1))
 
 # Furniture types. "support" types carry objects when a seed randomises a world; "legs" types are a top
 # slab on four legs (the LiDAR sees through under them), the others are solid blocks.
@@ -264,19 +268,50 @@ class World:
         return replace(self, objects=tuple(new_objects), seed=seed)
 
     def _place_randomly(self, obj, index, supports, placed, rng) -> WorldObject:
+        """A free spot near an edge of a support surface that the robot can stand at.
+
+        As in the paper's trials, objects are placed within reach of a table edge
+        (``OBJECT_EDGE_BAND_M``), on an edge with room for the robot in front of it.
+        """
         radius = obj.footprint_radius_m
         for support_index in rng.permutation(len(supports)):
             support = supports[support_index]
-            half = np.array(support.size_m[:2]) / 2 - radius - 0.04
-            if np.any(half <= 0):
+            half = np.array(support.size_m[:2]) / 2
+            if np.any(half - radius - 0.03 <= 0):
+                continue
+            edges = [e for e in _EDGES if self._edge_has_room(support, e)]
+            if not edges:
                 continue
             for _ in range(30):
-                offset = rng.uniform(-half, half)
+                axis, sign = edges[rng.integers(len(edges))]
+                depth = rng.uniform(radius + 0.03, max(radius + 0.03, min(OBJECT_EDGE_BAND_M, half[axis])))
+                offset = np.zeros(2)
+                offset[axis] = sign * (half[axis] - depth)
+                other = 1 - axis
+                offset[other] = rng.uniform(-(half[other] - radius - 0.03), half[other] - radius - 0.03)
                 others = placed.get(support.name, [])
                 if all(np.linalg.norm(offset - o) > radius + r + 0.03 for o, r in others):
                     placed.setdefault(support.name, []).append((offset, radius))
                     return replace(obj, on=support.name, offset_m=(float(offset[0]), float(offset[1])))
         raise WorldError(self.source, f"objects[{index}] ({obj.cls})", "no free place on any support surface")
+
+    def _edge_has_room(self, support: Furniture, edge: tuple[int, int]) -> bool:
+        """Whether a robot fits in front of the middle of this edge of the support."""
+        axis, sign = edge
+        local = np.zeros(2)
+        local[axis] = sign * (support.size_m[axis] / 2 + ROBOT_RADIUS_M + 0.08)
+        spot = support.to_world(local)
+        if self.room_at(spot) is None:
+            return False
+        for f in self.furniture:
+            if _distance_to_polygon(spot, f.footprint()) < ROBOT_RADIUS_M:
+                return False
+        for wall in self.walls():
+            c, h = wall.box()
+            corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * h + c
+            if _distance_to_polygon(spot, corners) < ROBOT_RADIUS_M:
+                return False
+        return True
 
 
 # ------------------------------------------------------------------------------------------------

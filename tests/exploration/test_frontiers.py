@@ -118,8 +118,9 @@ def test_first_candidate_with_a_feasible_path_wins():
 def test_select_frontier_goal_end_to_end():
     state = corridor(width=120)
     grid = snapshot(state)
-    selection = select_frontier_goal(grid, robot_xy=(1.0, 1.0), center_xy=(1.0, 1.0),
-                                     config=FrontierConfig(exploration_radius_m=8.0))
+    selection = select_frontier_goal(
+        grid, robot_xy=(1.0, 1.0), center_xy=(1.0, 1.0), config=FrontierConfig(exploration_radius_m=8.0)
+    )
     assert selection.clusters == 1 and selection.frontier_cells == 108
     assert selection.goal is not None
     distances = [c.distance_m for c in selection.candidates]
@@ -130,8 +131,13 @@ def test_select_frontier_goal_end_to_end():
     assert all(c.gain >= 50 for c in selection.candidates)
     # blacklisting the nearest goal moves on to the next
     first = selection.goal.xy
-    again = select_frontier_goal(grid, (1.0, 1.0), (1.0, 1.0), FrontierConfig(exploration_radius_m=8.0),
-                                 blacklisted=lambda xy: np.linalg.norm(xy - first, axis=1) < 0.5)
+    again = select_frontier_goal(
+        grid,
+        (1.0, 1.0),
+        (1.0, 1.0),
+        FrontierConfig(exploration_radius_m=8.0),
+        blacklisted=lambda xy: np.linalg.norm(xy - first, axis=1) < 0.5,
+    )
     assert np.linalg.norm(again.goal.xy - first) >= 0.5
     # everything known: no frontier, no goal
     done = select_frontier_goal(snapshot(np.full((40, 40), FREE, np.int16)), (1, 1), (1, 1))

@@ -44,8 +44,14 @@ class FrontierConfig:
     max_candidates: int = 15
 
     def __post_init__(self):
-        for name in ("free_dilation_cells", "occupied_dilation_cells", "min_cluster_cells", "chunk_cells",
-                     "yaw_samples", "max_candidates"):
+        for name in (
+            "free_dilation_cells",
+            "occupied_dilation_cells",
+            "min_cluster_cells",
+            "chunk_cells",
+            "yaw_samples",
+            "max_candidates",
+        ):
             if getattr(self, name) < 1:
                 raise ValueError(f"FrontierConfig.{name} must be at least 1, got {getattr(self, name)}")
         for name in ("exploration_radius_m", "gain_radius_m", "camera_half_angle_deg"):
@@ -83,7 +89,7 @@ def select_frontier_goal(
     grid: GridSnapshot,
     robot_xy,
     center_xy,
-    config: FrontierConfig = FrontierConfig(),
+    config: FrontierConfig | None = None,
     path_check: Callable[[np.ndarray], np.ndarray] | None = None,
     blacklisted: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> FrontierSelection:
@@ -92,6 +98,7 @@ def select_frontier_goal(
     path_check(goals (K, 2)) -> (K,) bool: which goals have a feasible path (None: all do).
     blacklisted(goals (K, 2)) -> (K,) bool: goals the explorer gave up on.
     """
+    config = config or FrontierConfig()
     state = grid.coverage_state()
     mask = frontier_mask(state, config)
     labels, sizes = frontier_clusters(mask, config.min_cluster_cells)
@@ -109,8 +116,9 @@ def select_frontier_goal(
     return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable)
 
 
-def frontier_mask(state: np.ndarray, config: FrontierConfig = FrontierConfig()) -> np.ndarray:
+def frontier_mask(state: np.ndarray, config: FrontierConfig | None = None) -> np.ndarray:
     """F = dilate(free) & unknown & ~dilate(occupied)."""
+    config = config or FrontierConfig()
     free = state == FREE
     unknown = state == UNKNOWN
     occupied = state == OCCUPIED
@@ -138,7 +146,9 @@ class _Chunk:
     centroid_xy: np.ndarray
 
 
-def chunk_by_bearing(labels: np.ndarray, sizes: np.ndarray, grid: GridSnapshot, robot_xy, chunk_cells: int) -> list[_Chunk]:
+def chunk_by_bearing(
+    labels: np.ndarray, sizes: np.ndarray, grid: GridSnapshot, robot_xy, chunk_cells: int
+) -> list[_Chunk]:
     """Split every cluster into pieces of at most ``chunk_cells`` cells, in order of bearing from the robot."""
     rc = np.argwhere(labels > 0)
     if len(rc) == 0:
@@ -185,8 +195,9 @@ def within_radius(candidates: list[FrontierCandidate], center_xy, radius_m: floa
     return [c for c in candidates if np.linalg.norm(c.xy - center) <= radius_m]
 
 
-def best_viewing_yaw(candidates: list[FrontierCandidate], state: np.ndarray, grid: GridSnapshot,
-                     config: FrontierConfig) -> list[FrontierCandidate]:
+def best_viewing_yaw(
+    candidates: list[FrontierCandidate], state: np.ndarray, grid: GridSnapshot, config: FrontierConfig
+) -> list[FrontierCandidate]:
     """For each candidate, the yaw (of ``yaw_samples``) whose camera wedge holds the most unknown cells."""
     if not candidates:
         return []

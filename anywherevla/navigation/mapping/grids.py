@@ -43,6 +43,10 @@ class GridConfig:
     obstacle_max_height_m: float = 1.30
     # Beams clear free space, and returns mark obstacles, up to this horizontal range.
     max_clear_range_m: float = 12.0
+    # A miss clears a cell that held an obstacle only if the beam passed between the obstacle's lowest
+    # return minus this and its highest return plus this
+    clearing_below_bottom_m: float = 0.15
+    clearing_above_top_m: float = 0.02
     # The lattice grows in steps of this many metres (fewer reallocations).
     grow_margin_m: float = 4.0
     # Camera coverage wedge (DESIGN.md: 0.2..1.8 m, +-35 deg)
@@ -61,7 +65,9 @@ class GridConfig:
                 f"p_min={self.p_min}, p_miss={self.p_miss}, p_hit={self.p_hit}, p_max={self.p_max}"
             )
         if self.resolution_m <= 0 or self.coverage_max_range_m <= self.coverage_min_range_m:
-            raise ValueError("GridConfig: resolution_m must be positive and coverage_max_range_m > coverage_min_range_m")
+            raise ValueError(
+                "GridConfig: resolution_m must be positive and coverage_max_range_m > coverage_min_range_m"
+            )
         if self.obstacle_max_height_m <= self.obstacle_min_height_m:
             raise ValueError("GridConfig: obstacle_max_height_m must exceed obstacle_min_height_m")
 
@@ -112,6 +118,9 @@ class NavigationGrids:
         self.log_odds = np.zeros((0, 0), dtype=np.float32)
         self.observed = np.zeros((0, 0), dtype=bool)
         self.camera_seen = np.zeros((0, 0), dtype=bool)
+        # height span of the obstacle returns in each cell (top < bottom: none recorded)
+        self.hit_top = np.zeros((0, 0), dtype=np.float32)
+        self.hit_bottom = np.zeros((0, 0), dtype=np.float32)
         self.stats: Counter[str] = Counter()
         elev = np.linspace(-15.0, 15.0, c.lidar_num_rings)
         self._tan_elevation = np.tan(np.radians(elev))
@@ -141,7 +150,13 @@ class NavigationGrids:
             new_hi = np.maximum(self.origin_cell + shape, hi + margin + 1)
         offset = self.origin_cell - new_lo
         new_shape = tuple(new_hi - new_lo)
-        for name, fill in (("log_odds", 0.0), ("observed", False), ("camera_seen", False)):
+        for name, fill in (
+            ("log_odds", 0.0),
+            ("observed", False),
+            ("camera_seen", False),
+            ("hit_top", -np.inf),
+            ("hit_bottom", np.inf),
+        ):
             old = getattr(self, name)
             grown = np.full(new_shape, fill, dtype=old.dtype)
             grown[offset[0] : offset[0] + old.shape[0], offset[1] : offset[1] + old.shape[1]] = old
@@ -190,10 +205,15 @@ class NavigationGrids:
         clear = np.where(in_band, horizontal, np.minimum(horizontal, np.minimum(exit_down, exit_up)))
         reach = np.full((c.lidar_num_rings, c.lidar_azimuth_bins), np.nan)
         obstacle = np.full((c.lidar_num_rings, c.lidar_azimuth_bins), np.inf)
+        beam_slope = np.zeros((c.lidar_num_rings, c.lidar_azimuth_bins))
         reach[ring, col] = clear
+        beam_slope[ring, col] = slope
         obstacle[ring[in_band], col[in_band]] = horizontal[in_band]
         returned = np.isfinite(reach).any(axis=0)  # a bin without any return tells nothing
-        reach_max = np.max(np.where(np.isfinite(reach), reach, 0.0), axis=0)
+        reach_known = np.where(np.isfinite(reach), reach, -1.0)
+        longest = np.argmax(reach_known, axis=0)  # the ring that clears farthest in each bin
+        reach_max = np.maximum(reach_known[longest, np.arange(c.lidar_azimuth_bins)], 0.0)
+        bin_slope = beam_slope[longest, np.arange(c.lidar_azimuth_bins)]
         free_range = np.where(returned, np.minimum(reach_max, obstacle.min(axis=0)), 0.0)
         free_range = np.minimum(free_range, c.max_clear_range_m)
 
@@ -212,12 +232,26 @@ class NavigationGrids:
         cols = np.floor(start[0] + unit[:, 0, None] * steps[None, :]).astype(np.int32)
         rows = np.floor(start[1] + unit[:, 1, None] * steps[None, :]).astype(np.int32)
         miss = (rows * shape[1] + cols)[usable]
+        beam_height = (sensor_height + bin_slope[:, None] * steps[None, :])[usable]
         flat, seen = self.log_odds.reshape(-1), self.observed.reshape(-1)
+        top, bottom = self.hit_top.reshape(-1), self.hit_bottom.reshape(-1)
+        # A beam only clears what it passed through: a cell that held an obstacle between heights
+        # [bottom, top] is cleared by beams at those heights, not by beams passing above it (a table top
+        # seen from close by, below the LiDAR's lowest ring, stays in the map).
+        recorded = top[miss] >= bottom[miss]
+        through = (beam_height <= top[miss] + c.clearing_above_top_m) & (
+            beam_height >= bottom[miss] - c.clearing_below_bottom_m
+        )
+        miss = miss[~recorded | through]
         hit_rows, hit_cols = self._index(hits_xy)
         hit = hit_rows * shape[1] + hit_cols
         flat[miss] += self._l_miss
         flat[hit] += self._l_hit
         np.clip(flat, self._l_min, self._l_max, out=flat)
+        cleared = miss[flat[miss] < 0.0]
+        top[cleared], bottom[cleared] = -np.inf, np.inf
+        np.maximum.at(top, hit, height[in_band].astype(np.float32))
+        np.minimum.at(bottom, hit, height[in_band].astype(np.float32))
         seen[miss] = True
         seen[hit] = True
 

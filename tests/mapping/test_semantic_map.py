@@ -50,10 +50,14 @@ def test_bottle_seen_from_two_sides_has_higher_coverage():
 def test_ids_are_stable_and_confidence_rises_with_views():
     semantic_map = SemanticMap()
     sim = HermesBotSimulation(
-        table_world([2.2, 3.0], 0, objects=[
-            {"class": "bottle", "on": "t", "offset_m": [0.0, 0.25]},
-            {"class": "cup", "on": "t", "offset_m": [0.0, -0.25]},
-        ])
+        table_world(
+            [2.2, 3.0],
+            0,
+            objects=[
+                {"class": "bottle", "on": "t", "offset_m": [0.0, 0.25]},
+                {"class": "cup", "on": "t", "offset_m": [0.0, -0.25]},
+            ],
+        )
     )
     history = []
     for _ in range(30):
@@ -77,8 +81,13 @@ def _synthetic_frame(points, detections, pose_stamp=0.0, scan_stamp=0.0, ring=No
     n = len(points)
     ring = np.full(n, 8) if ring is None else ring
     azimuth = np.zeros(n) if azimuth is None else azimuth
-    scan = LidarScan(np.asarray(points, np.float32), np.asarray(ring, np.uint8), np.asarray(azimuth, np.float32),
-                     scan_stamp, np.eye(4))
+    scan = LidarScan(
+        np.asarray(points, np.float32),
+        np.asarray(ring, np.uint8),
+        np.asarray(azimuth, np.float32),
+        scan_stamp,
+        np.eye(4),
+    )
     # camera looking along the LiDAR's x axis: optical z = lidar x, optical x = -lidar y, optical y = -lidar z
     lidar_to_camera = np.array([[0, -1, 0, 0], [0, 0, -1, 0], [1, 0, 0, 0], [0, 0, 0, 1]], dtype=float)
     K = np.array([[300.0, 0, 320], [0, 300.0, 240], [0, 0, 1]])
@@ -115,8 +124,13 @@ def test_bad_inputs_are_dropped_and_counted():
         Detection("bottle", 0.8, (0.0, 0.0, 10.0, 10.0)),  # a corner with no points
     ]
     assert m.update(_synthetic_frame(pts, bad_detections)) == 0
-    for key in ("detections_dropped_outside_image", "detections_dropped_empty_box", "detections_dropped_bad_score",
-                "detections_dropped_bad_box", "detections_dropped_too_few_points"):
+    for key in (
+        "detections_dropped_outside_image",
+        "detections_dropped_empty_box",
+        "detections_dropped_bad_score",
+        "detections_dropped_bad_box",
+        "detections_dropped_too_few_points",
+    ):
         assert m.stats[key] == 1, key
     assert m.stats["detections_dropped_unknown_class"] == 2
     stale = _synthetic_frame(pts, [GOOD], pose_stamp=1.0, scan_stamp=2.0)  # pose older than the scan
@@ -130,7 +144,7 @@ def test_bad_inputs_are_dropped_and_counted():
 
 
 def test_depth_gate_keeps_the_nearest_surface():
-    m = SemanticMap(SemanticMapConfig(densify_interpolants=0, voxel_size_m=0.01, dbscan_min_points=5))
+    m = SemanticMap(SemanticMapConfig(densify_interpolants=0, voxel_size_m=0.01, dbscan_min_points=5, min_views=1))
     near = _cluster_points(40)
     wall = np.array([3.0, 0.0, 0.0]) + np.random.default_rng(1).uniform(-0.05, 0.05, size=(40, 3))
     m.update(_synthetic_frame(np.concatenate([near, wall]), [GOOD]))

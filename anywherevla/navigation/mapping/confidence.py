@@ -40,8 +40,13 @@ def angular_coverage(view_yaws_rad: np.ndarray, arc_half_width_deg: float = 70.0
     return float(covered.mean())
 
 
-def confidence(density_points_per_m3: float, coverage: float, count: float, mean_score: float,
-               config: ConfidenceConfig = ConfidenceConfig()) -> float:
+def confidence(
+    density_points_per_m3: float,
+    coverage: float,
+    count: float,
+    mean_score: float,
+    config: ConfidenceConfig = ConfidenceConfig(),
+) -> float:
     """Eq. 2."""
     c = config
     logit = (

@@ -225,14 +225,15 @@ class NavigationGrids:
         res = c.resolution_m
         centers = np.arange(c.lidar_azimuth_bins) * (2 * math.pi / c.lidar_azimuth_bins)
         unit = (np.stack([np.cos(centers), np.sin(centers)], axis=1) @ rot[:2, :2].T) / res  # cells per metre
-        steps = np.arange(0.0, free_range.max(), res)
-        usable = steps[None, :] < (free_range[:, None] - res / 2)
+        samples = np.ceil(np.maximum(free_range - res / 2, 0.0) / res).astype(np.int64)  # per beam
+        beam = np.repeat(np.arange(c.lidar_azimuth_bins), samples)
+        dist = (np.arange(len(beam)) - np.repeat(np.cumsum(samples) - samples, samples)) * res
         shape = self.log_odds.shape
         start = origin[:2] / res - self.origin_cell[::-1]  # beam origin in array cells (x, y)
-        cols = np.floor(start[0] + unit[:, 0, None] * steps[None, :]).astype(np.int32)
-        rows = np.floor(start[1] + unit[:, 1, None] * steps[None, :]).astype(np.int32)
-        miss = (rows * shape[1] + cols)[usable]
-        beam_height = (sensor_height + bin_slope[:, None] * steps[None, :])[usable]
+        cols = np.floor(start[0] + unit[beam, 0] * dist).astype(np.int64)
+        rows = np.floor(start[1] + unit[beam, 1] * dist).astype(np.int64)
+        miss = rows * shape[1] + cols
+        beam_height = sensor_height + bin_slope[beam] * dist
         flat, seen = self.log_odds.reshape(-1), self.observed.reshape(-1)
         top, bottom = self.hit_top.reshape(-1), self.hit_bottom.reshape(-1)
         # A beam only clears what it passed through: a cell that held an obstacle between heights

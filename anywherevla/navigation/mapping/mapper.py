@@ -65,5 +65,8 @@ class Mapper:
 
     def map_stats(self) -> dict[str, int]:
         """Everything counted so far, including the inputs dropped by the map and the grids."""
-        return {**self.stats, **{f"semantic.{k}": v for k, v in self.semantic_map.stats.items()},
-                **{f"grids.{k}": v for k, v in self.grids.stats.items()}}
+        return {
+            **self.stats,
+            **{f"semantic.{k}": v for k, v in self.semantic_map.stats.items()},
+            **{f"grids.{k}": v for k, v in self.grids.stats.items()},
+        }

@@ -46,6 +46,17 @@ class SemanticMapConfig:
     # Detection -> points
     box_enlargement_px: int = 0
     depth_gate_m: float = 0.20
+    # Beyond the paper: the gate also shrinks to this many times the object's apparent width (box width x
+    # depth / focal length), so a 7 cm can keeps its own points and not the counter 20 cm behind it.
+    # None: the paper's fixed gate.
+    depth_gate_width_factor: float | None = 1.0
+    # Beyond the paper: the navigation camera's depth pixels inside each box are added to the LiDAR's
+    # points (HermesBot's D435i). The VLP-16's rings are 2 deg apart, so a 12 cm can at 2 m gets one ring
+    # and too few points to map; the depth image gives it hundreds. Off: the paper's LiDAR-only map.
+    use_depth_camera: bool = True
+    depth_camera_max_range_m: float = 4.0
+    depth_pixel_stride: int = 4
+    depth_voxel_size_m: float = 0.03
     min_points_per_detection: int = 5
     min_camera_depth_m: float = 0.05
     # Aggregation
@@ -57,6 +68,12 @@ class SemanticMapConfig:
     # Points are grouped on this grid, with their counts as DBSCAN sample weights, before clustering:
     # identical to clustering every point up to this quantisation, and fast on dense stacks of points.
     clustering_grid_m: float = 0.02
+    # An object needs points from this many frames (a single false detection never becomes an object)
+    min_views: int = 3
+    # An object closer than this to an object of another class seen this many times more often is the
+    # detector confusing classes, and is not reported
+    cross_class_suppression_m: float = 0.15
+    cross_class_view_ratio: float = 0.25
     # Tracks: a new cluster takes the id of the previous object of its class within this distance
     track_match_distance_m: float = 0.30
     # A frame whose pose is older than its scan by more than this is dropped
@@ -64,8 +81,15 @@ class SemanticMapConfig:
     confidence: ConfidenceConfig = field(default_factory=ConfidenceConfig)
 
     def __post_init__(self):
-        positive = ("voxel_size_m", "depth_gate_m", "aggregation_period_s", "dbscan_eps_m", "clustering_grid_m",
-                    "track_match_distance_m", "densify_max_range_ratio")
+        positive = (
+            "voxel_size_m",
+            "depth_gate_m",
+            "aggregation_period_s",
+            "dbscan_eps_m",
+            "clustering_grid_m",
+            "track_match_distance_m",
+            "densify_max_range_ratio",
+        )
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"SemanticMapConfig.{name} must be positive, got {getattr(self, name)}")
@@ -73,8 +97,10 @@ class SemanticMapConfig:
             if getattr(self, name) < 1:
                 raise ValueError(f"SemanticMapConfig.{name} must be at least 1, got {getattr(self, name)}")
         if self.densify_interpolants < 0 or self.box_enlargement_px < 0 or self.min_points_per_detection < 1:
-            raise ValueError("SemanticMapConfig: densify_interpolants and box_enlargement_px must be >= 0, "
-                             "min_points_per_detection >= 1")
+            raise ValueError(
+                "SemanticMapConfig: densify_interpolants and box_enlargement_px must be >= 0, "
+                "min_points_per_detection >= 1"
+            )
 
 
 @dataclass(frozen=True)
@@ -88,14 +114,24 @@ class SemanticFrame:
     lidar_to_camera: np.ndarray  # 4x4, LiDAR frame -> camera optical frame
     lidar_to_world: np.ndarray  # 4x4, LiDAR frame -> map frame, at the scan's time
     pose_stamp_s: float
+    # The navigation camera's depth image (metres, 0 = none), aligned with the detections' image
+    depth_m: np.ndarray | None = None
 
     @classmethod
     def from_sensors(cls, scan: LidarScan, camera: CameraFrame, detections: list[Detection], pose: Pose2D):
         """Combine a scan, a navigation camera frame and the base pose of the robot interface."""
         lidar_to_camera = np.linalg.inv(camera.camera_to_base) @ scan.lidar_to_base
         h, w = camera.rgb.shape[:2]
-        return cls(scan, list(detections), (w, h), camera.intrinsics, lidar_to_camera,
-                   pose.as_matrix() @ scan.lidar_to_base, pose.stamp_s)
+        return cls(
+            scan,
+            list(detections),
+            (w, h),
+            camera.intrinsics,
+            lidar_to_camera,
+            pose.as_matrix() @ scan.lidar_to_base,
+            pose.stamp_s,
+            camera.depth_m,
+        )
 
 
 @dataclass(frozen=True)
@@ -118,10 +154,16 @@ class SemanticObject:
 
     def to_dict(self) -> dict:
         return {
-            "id": self.id, "class": self.class_name, "centroid": self.centroid.round(4).tolist(),
-            "extent": self.extent.round(4).tolist(), "confidence": round(self.confidence, 4),
-            "num_views": self.num_views, "num_points": self.num_points, "coverage": round(self.coverage, 4),
-            "mean_score": round(self.mean_score, 4), "last_seen_s": round(self.last_seen_s, 3),
+            "id": self.id,
+            "class": self.class_name,
+            "centroid": self.centroid.round(4).tolist(),
+            "extent": self.extent.round(4).tolist(),
+            "confidence": round(self.confidence, 4),
+            "num_views": self.num_views,
+            "num_points": self.num_points,
+            "coverage": round(self.coverage, 4),
+            "mean_score": round(self.mean_score, 4),
+            "last_seen_s": round(self.last_seen_s, 3),
         }
 
 
@@ -173,9 +215,16 @@ class SemanticMap:
         self._frames += 1
         self.stats["frames"] += 1
         points, ring, azimuth = self.fov_filter(frame, *scan)
-        dense = densify_rings(points, ring, azimuth, self.config.num_rings, self.config.azimuth_bins,
-                              self.config.densify_interpolants, self.config.densify_max_range_ratio,
-                              self.config.densify_max_gap_m)
+        dense = densify_rings(
+            points,
+            ring,
+            azimuth,
+            self.config.num_rings,
+            self.config.azimuth_bins,
+            self.config.densify_interpolants,
+            self.config.densify_max_range_ratio,
+            self.config.densify_max_gap_m,
+        )
         voxels, _ = voxel_centroids(dense, self.config.voxel_size_m)
         uv, depth = project(voxels, frame.lidar_to_camera, frame.intrinsics)
         used = 0
@@ -183,11 +232,14 @@ class SemanticMap:
             class_name = self._valid_detection(detection, frame.image_size)
             if class_name is None:
                 continue
-            selected = self.select_object_points(uv, depth, detection.box_xyxy)
-            if len(selected) < self.config.min_points_per_detection:
+            selected = self.select_object_points(uv, depth, detection.box_xyxy, frame.intrinsics[0, 0])
+            points = voxels[selected]
+            if self.config.use_depth_camera and frame.depth_m is not None:
+                points = np.concatenate([points, self.depth_points(frame, detection.box_xyxy)])
+            if len(points) < self.config.min_points_per_detection:
                 self.stats["detections_dropped_too_few_points"] += 1
                 continue
-            world = transform(voxels[selected], frame.lidar_to_world)
+            world = transform(points, frame.lidar_to_world)
             yaw = viewing_yaw(world, frame.lidar_to_camera, frame.lidar_to_world)
             self._store(class_name).add(world, yaw, float(detection.score), frame.scan.stamp_s, self._frames)
             self.stats["detections_used"] += 1
@@ -201,19 +253,62 @@ class SemanticMap:
         """The LiDAR points that project inside the camera image, with their ring and azimuth."""
         uv, depth = project(points, frame.lidar_to_camera, frame.intrinsics)
         w, h = frame.image_size
-        inside = (depth > self.config.min_camera_depth_m) & (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+        inside = (
+            (depth > self.config.min_camera_depth_m)
+            & (uv[:, 0] >= 0)
+            & (uv[:, 0] < w)
+            & (uv[:, 1] >= 0)
+            & (uv[:, 1] < h)
+        )
         return points[inside], ring[inside], azimuth[inside]
 
-    def select_object_points(self, uv: np.ndarray, depth: np.ndarray, box_xyxy) -> np.ndarray:
+    def depth_points(self, frame: SemanticFrame, box_xyxy) -> np.ndarray:
+        """The depth camera's points inside the box that pass the depth gate, voxelised, in the LiDAR frame."""
+        c = self.config
+        h, w = frame.depth_m.shape
+        x0, y0, x1, y1 = (int(np.clip(v, 0, lim)) for v, lim in zip(box_xyxy, (w, h, w, h), strict=True))
+        step = c.depth_pixel_stride
+        patch = frame.depth_m[y0:y1:step, x0:x1:step].astype(np.float64)
+        if patch.size == 0:
+            return np.zeros((0, 3))
+        vs, us = np.mgrid[y0:y1:step, x0:x1:step]
+        valid = (patch > c.min_camera_depth_m) & (patch <= c.depth_camera_max_range_m) & np.isfinite(patch)
+        if valid.sum() < c.min_points_per_detection:
+            return np.zeros((0, 3))
+        z = patch[valid]
+        z_min = np.percentile(z, 5)  # robust to the odd noisy pixel
+        gate = c.depth_gate_m
+        if c.depth_gate_width_factor is not None:
+            gate = min(gate, max(c.voxel_size_m, c.depth_gate_width_factor * (x1 - x0) * z_min / frame.intrinsics[0, 0]))
+        keep = z <= z_min + gate
+        K = frame.intrinsics
+        u, v, z = us[valid][keep] + 0.5, vs[valid][keep] + 0.5, z[keep]
+        cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
+        lidar = transform(cam, np.linalg.inv(frame.lidar_to_camera))
+        centers, _ = voxel_centroids(lidar, c.depth_voxel_size_m)
+        return centers
+
+    def select_object_points(self, uv: np.ndarray, depth: np.ndarray, box_xyxy, focal_px: float = 0.0) -> np.ndarray:
         """Indices of the voxels inside the (enlarged) box that pass the depth gate z <= z_min + delta."""
         e = self.config.box_enlargement_px
         x0, y0, x1, y1 = box_xyxy
-        inside = (depth > self.config.min_camera_depth_m) & (uv[:, 0] >= x0 - e) & (uv[:, 0] < x1 + e) & (uv[:, 1] >= y0 - e) & (uv[:, 1] < y1 + e)
+        inside = (
+            (depth > self.config.min_camera_depth_m)
+            & (uv[:, 0] >= x0 - e)
+            & (uv[:, 0] < x1 + e)
+            & (uv[:, 1] >= y0 - e)
+            & (uv[:, 1] < y1 + e)
+        )
         idx = np.flatnonzero(inside)
         if len(idx) == 0:
             return idx
         z = depth[idx]
-        return idx[z <= z.min() + self.config.depth_gate_m]
+        z_min = z.min()
+        gate = self.config.depth_gate_m
+        if self.config.depth_gate_width_factor is not None and focal_px > 0:
+            width_m = (x1 - x0) * z_min / focal_px
+            gate = min(gate, max(self.config.voxel_size_m, self.config.depth_gate_width_factor * width_m))
+        return idx[z <= z_min + gate]
 
     # ----- Algorithm 1, aggregation -----------------------------------------------------------------
     def aggregate(self, now_s: float | None = None) -> list[SemanticObject]:
@@ -227,21 +322,27 @@ class SemanticMap:
         new_objects: dict[int, SemanticObject] = {}
         for class_name, store in self._points.items():
             clusters = [self._summarise(class_name, store, members) for members in self._cluster(store)]
-            clusters = [c for c in clusters if c is not None]
+            clusters = [c for c in clusters if c is not None and c.num_views >= self.config.min_views]
             for obj in self._match_tracks(class_name, clusters):
                 new_objects[obj.id] = obj
-        self._objects = new_objects
+        self._objects = self._suppress_cross_class(new_objects)
         return self.objects()
 
     def _cluster(self, store: _ClassPoints) -> list[np.ndarray]:
         """DBSCAN on the class's points (grouped on a fine grid with counts as weights)."""
         if len(store) < self.config.dbscan_min_points:
             return []
-        _, cell_of_point, counts = np.unique(voxel_keys(store.xyz, self.config.clustering_grid_m),
-                                             return_inverse=True, return_counts=True)
-        centers = np.stack([np.bincount(cell_of_point, weights=store.xyz[:, k]) for k in range(3)], axis=1) / counts[:, None]
-        labels = DBSCAN(eps=self.config.dbscan_eps_m, min_samples=self.config.dbscan_min_points).fit(
-            centers, sample_weight=counts).labels_
+        _, cell_of_point, counts = np.unique(
+            voxel_keys(store.xyz, self.config.clustering_grid_m), return_inverse=True, return_counts=True
+        )
+        centers = (
+            np.stack([np.bincount(cell_of_point, weights=store.xyz[:, k]) for k in range(3)], axis=1) / counts[:, None]
+        )
+        labels = (
+            DBSCAN(eps=self.config.dbscan_eps_m, min_samples=self.config.dbscan_min_points)
+            .fit(centers, sample_weight=counts)
+            .labels_
+        )
         point_labels = labels[cell_of_point]
         return [np.flatnonzero(point_labels == k) for k in range(labels.max() + 1)]
 
@@ -258,23 +359,56 @@ class SemanticMap:
         extent = hi - lo
         volume = float(np.prod(np.maximum(extent, self.config.voxel_size_m)))
         density = len(keep) / volume
-        coverage = angular_coverage(np.unique(np.round(store.yaw[keep], 2)), self.config.confidence.view_arc_half_width_deg,
-                                    self.config.confidence.coverage_bins)
+        coverage = angular_coverage(
+            np.unique(np.round(store.yaw[keep], 2)),
+            self.config.confidence.view_arc_half_width_deg,
+            self.config.confidence.coverage_bins,
+        )
         mean_score = float(store.score[keep].mean())
         conf = confidence(density, coverage, len(keep), mean_score, self.config.confidence)
         return SemanticObject(
-            id=0, class_name=class_name, centroid=pts.mean(axis=0), covariance=np.cov(pts.T), extent=extent,
-            confidence=conf, num_views=len(np.unique(store.frame[keep])), num_points=len(keep),
-            density_points_per_m3=density, coverage=coverage, mean_score=mean_score,
-            first_seen_s=float(store.time[keep].min()), last_seen_s=float(store.time[keep].max()),
+            id=0,
+            class_name=class_name,
+            centroid=pts.mean(axis=0),
+            covariance=np.cov(pts.T),
+            extent=extent,
+            confidence=conf,
+            num_views=len(np.unique(store.frame[keep])),
+            num_points=len(keep),
+            density_points_per_m3=density,
+            coverage=coverage,
+            mean_score=mean_score,
+            first_seen_s=float(store.time[keep].min()),
+            last_seen_s=float(store.time[keep].max()),
         )
+
+    def _suppress_cross_class(self, objects: dict[int, SemanticObject]) -> dict[int, SemanticObject]:
+        """Drop an object that sits on a much better-seen object of another class (a detector's class confusion)."""
+        c = self.config
+        items = sorted(objects.values(), key=lambda o: -o.num_views)
+        kept: list[SemanticObject] = []
+        for obj in items:
+            confused = any(
+                k.class_name != obj.class_name
+                and np.linalg.norm(k.centroid - obj.centroid) < c.cross_class_suppression_m
+                and obj.num_views < c.cross_class_view_ratio * k.num_views
+                for k in kept
+            )
+            if confused:
+                self.stats["objects_suppressed_cross_class"] += 1
+            else:
+                kept.append(obj)
+        return {o.id: o for o in kept}
 
     def _match_tracks(self, class_name: str, clusters: list[SemanticObject]) -> list[SemanticObject]:
         """Give each cluster the id of the nearest previous object of its class (Hungarian, gated)."""
         previous = [o for o in self._objects.values() if o.class_name == class_name]
         ids = [0] * len(clusters)
         if previous and clusters:
-            cost = np.linalg.norm(np.array([c.centroid for c in clusters])[:, None] - np.array([p.centroid for p in previous])[None], axis=2)
+            cost = np.linalg.norm(
+                np.array([c.centroid for c in clusters])[:, None] - np.array([p.centroid for p in previous])[None],
+                axis=2,
+            )
             rows, cols = linear_sum_assignment(cost)
             for r, c in zip(rows, cols, strict=True):
                 if cost[r, c] <= self.config.track_match_distance_m:
@@ -317,7 +451,12 @@ class SemanticMap:
     def _valid_scan(self, frame: SemanticFrame):
         scan = frame.scan
         points = np.asarray(scan.points_xyz, dtype=np.float64)
-        if points.ndim != 2 or points.shape[1] != 3 or len(scan.ring) != len(points) or len(scan.azimuth_deg) != len(points):
+        if (
+            points.ndim != 2
+            or points.shape[1] != 3
+            or len(scan.ring) != len(points)
+            or len(scan.azimuth_deg) != len(points)
+        ):
             self.stats["frames_dropped_malformed_scan"] += 1
             return None
         if frame.pose_stamp_s < scan.stamp_s - self.config.max_pose_age_s:

@@ -42,15 +42,24 @@ def main() -> None:
     from anywherevla.sim.world import parse_world
 
     # A room with five objects on two tables in front of the robot: five detections a frame.
-    world = parse_world({
-        "name": "bench", "rooms": [{"name": "r", "min": [0, 0], "max": [10, 8]}],
-        "furniture": [{"name": "t1", "type": "table", "center": [4.0, 3.3], "size_m": [1.2, 0.8, 0.75]},
-                      {"name": "t2", "type": "table", "center": [4.0, 4.7], "size_m": [1.2, 0.8, 0.75]}],
-        "objects": [{"class": "bottle", "on": "t1", "offset_m": [-0.3, 0.0]}, {"class": "cup", "on": "t1", "offset_m": [0.3, 0.1]},
-                    {"class": "can", "on": "t2", "offset_m": [-0.3, 0.0]}, {"class": "bowl", "on": "t2", "offset_m": [0.3, 0.0]},
-                    {"class": "box", "on": "t2", "offset_m": [0.0, 0.2]}],
-        "robot": {"start": {"xy": [2.0, 4.0], "yaw_deg": 0}},
-    })
+    world = parse_world(
+        {
+            "name": "bench",
+            "rooms": [{"name": "r", "min": [0, 0], "max": [10, 8]}],
+            "furniture": [
+                {"name": "t1", "type": "table", "center": [4.0, 3.3], "size_m": [1.2, 0.8, 0.75]},
+                {"name": "t2", "type": "table", "center": [4.0, 4.7], "size_m": [1.2, 0.8, 0.75]},
+            ],
+            "objects": [
+                {"class": "bottle", "on": "t1", "offset_m": [-0.3, 0.0]},
+                {"class": "cup", "on": "t1", "offset_m": [0.3, 0.1]},
+                {"class": "can", "on": "t2", "offset_m": [-0.3, 0.0]},
+                {"class": "bowl", "on": "t2", "offset_m": [0.3, 0.0]},
+                {"class": "box", "on": "t2", "offset_m": [0.0, 0.2]},
+            ],
+            "robot": {"start": {"xy": [2.0, 4.0], "yaw_deg": 0}},
+        }
+    )
     sim = HermesBotSimulation(world)
     camera = sim.nav_frame()
     scan = sim.scan()
@@ -59,7 +68,9 @@ def main() -> None:
     for k in range(1, len(world.objects) + 1):
         ys, xs = np.nonzero(instances == k)
         if len(xs):
-            detections.append(Detection(world.objects[k - 1].cls, 0.8, (xs.min(), ys.min(), xs.max() + 1.0, ys.max() + 1.0)))
+            detections.append(
+                Detection(world.objects[k - 1].cls, 0.8, (xs.min(), ys.min(), xs.max() + 1.0, ys.max() + 1.0))
+            )
     frame = SemanticFrame.from_sensors(scan, camera, detections, sim.true_pose())
     results = {}
 
@@ -71,8 +82,12 @@ def main() -> None:
         t = time.perf_counter()
         semantic.update(frame)
         samples.append(time.perf_counter() - t)
-    results["semantic_frame_update"] = {**stats(samples), "scan_points": len(scan), "detections": len(detections),
-                                        "target_ms": 10}
+    results["semantic_frame_update"] = {
+        **stats(samples),
+        "scan_points": len(scan),
+        "detections": len(detections),
+        "target_ms": 10,
+    }
 
     # 25 000 stored points of one class: ten objects seen over many frames, 2 cm sensor noise.
     rng = np.random.default_rng(0)
@@ -80,7 +95,9 @@ def main() -> None:
     store = _ClassPoints(25_000)
     for frame_id in range(1250):
         c = centers[frame_id % 10]
-        store.add(c + rng.normal(0, [0.02, 0.02, 0.06], size=(20, 3)), rng.uniform(0, 6.28), 0.8, frame_id * 0.1, frame_id)
+        store.add(
+            c + rng.normal(0, [0.02, 0.02, 0.06], size=(20, 3)), rng.uniform(0, 6.28), 0.8, frame_id * 0.1, frame_id
+        )
     samples = []
     for _ in range(max(10, args.repeats // 5)):
         semantic_25k = SemanticMap()

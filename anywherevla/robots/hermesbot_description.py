@@ -34,8 +34,8 @@ class HermesBotGeometry:
     base_mass_kg: float = 25.0
     deck_height_m: float = 0.62
     arm_mount_xy_m: tuple[float, float] = (0.14, -0.02)
-    place_box_xy_m: tuple[float, float] = (0.12, 0.17)
-    place_box_inner_m: tuple[float, float, float] = (0.15, 0.15, 0.07)
+    place_box_xy_m: tuple[float, float] = (0.10, 0.15)
+    place_box_inner_m: tuple[float, float, float] = (0.13, 0.13, 0.07)
     lidar_xyz_m: tuple[float, float, float] = (-0.12, 0.0, 1.08)
     nav_camera_xyz_m: tuple[float, float, float] = (-0.06, 0.0, 0.98)
     nav_camera_pitch_deg: float = 25.0

@@ -223,7 +223,7 @@ def _robot_body(world: World, g: HermesBotGeometry) -> str:
       <geom name="base_wheel_left" type="cylinder" pos="0 {g.track_m / 2:.6g} {r}" quat="0.7071068 0.7071068 0 0" size="{r} 0.02" rgba="0.05 0.05 0.05 1" {visual}/>
       <geom name="base_wheel_right" type="cylinder" pos="0 {-g.track_m / 2:.6g} {r}" quat="0.7071068 0.7071068 0 0" size="{r} 0.02" rgba="0.05 0.05 0.05 1" {visual}/>
       <geom name="base_tower" type="box" pos="-0.06 0 {(0.32 + deck) / 2:.6g}" size="0.09 0.15 {(deck - 0.32) / 2:.6g}" rgba="0.25 0.25 0.28 1" {base}/>
-      <geom name="base_deck" type="box" pos="0.02 0.015 {deck + 0.005:.6g}" size="0.22 0.235 0.005" rgba="0.8 0.8 0.82 1" {base}/>
+      <geom name="base_deck" type="cylinder" pos="0 0 {deck + 0.005:.6g}" size="0.26 0.005" rgba="0.8 0.8 0.82 1" {base}/>
       <geom name="base_mast" type="box" pos="{lx} {ly} {(deck + mast_top) / 2:.6g}" size="0.025 0.025 {(mast_top - deck) / 2:.6g}" rgba="0.3 0.3 0.3 1" {base}/>
       <geom name="lidar_housing" type="cylinder" pos="{lx} {ly} {lz:.6g}" size="0.052 0.036" rgba="0.15 0.15 0.15 1" {visual}/>
       {"".join(box_parts)}

@@ -82,6 +82,16 @@ class HermesBotSimulation:
             m.body_mocapid[name(m, mujoco.mjtObj.mjOBJ_BODY, f"person_{k}")] for k in range(len(self.world.people))
         ]
         # geom id -> instance label for the segmentation images (0 = not an object)
+        names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
+        robot_bodies = {name(m, mujoco.mjtObj.mjOBJ_BODY, "base")}
+        for b in range(m.nbody):  # the base and everything mounted on it
+            parent = b
+            while parent > 0 and parent not in robot_bodies:
+                parent = m.body_parentid[parent]
+            if parent in robot_bodies:
+                robot_bodies.add(b)
+        self._robot_geom = np.isin(m.geom_bodyid, sorted(robot_bodies))
+        self._world_geom = np.array([n.startswith(("wall_", "furniture_", "person_")) for n in names])
         self.geom_instance = np.zeros(m.ngeom + 1, dtype=np.int32)
         for i in range(len(self.world.objects)):
             self.geom_instance[name(m, mujoco.mjtObj.mjOBJ_GEOM, f"object_{i}")] = i + 1
@@ -101,6 +111,7 @@ class HermesBotSimulation:
         self._cmd_time = -math.inf
         self._vel = np.zeros(2)  # ramped (v, w) sent to the servos
         self._odom = np.zeros(3)
+        self.collision_steps = 0
         self._measured_velocity = (0.0, 0.0)
         self.set_arm_targets(STOW_POSE_DEG)
         mujoco.mj_forward(self.model, self.data)
@@ -109,6 +120,7 @@ class HermesBotSimulation:
         self.last_nav_instances: np.ndarray | None = None
         self.step(self.params.settle_time_s)
         self._odom[:] = 0.0
+        self.collision_steps = 0
         self.time_offset_s = self.data.time
 
     # ----- time -----------------------------------------------------------------------------------
@@ -124,6 +136,8 @@ class HermesBotSimulation:
             self._move_people()
             mujoco.mj_step(self.model, self.data)
             self._integrate_odometry()
+            if self.data.ncon:
+                self._count_collisions()
 
     # ----- base -----------------------------------------------------------------------------------
     def set_base_velocity(self, v_mps: float, w_radps: float) -> None:
@@ -238,6 +252,14 @@ class HermesBotSimulation:
         self.data.qpos[adr : adr + 3] = xyz
         self.data.qvel[dof : dof + 6] = 0.0
         mujoco.mj_forward(self.model, self.data)
+
+    def _count_collisions(self) -> None:
+        """Physics steps in which the base or the arm touched a wall, furniture or a person."""
+        pairs = self.data.contact.geom[: self.data.ncon]
+        robot = self._robot_geom[pairs]
+        world = self._world_geom[pairs]
+        if np.any((robot[:, 0] & world[:, 1]) | (robot[:, 1] & world[:, 0])):
+            self.collision_steps += 1
 
     def _move_people(self) -> None:
         t = self.data.time

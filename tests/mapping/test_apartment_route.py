@@ -18,7 +18,9 @@ def test_route_through_apartment_maps_what_the_camera_saw():
     sim = robot.simulation
     world = sim.world
     detector = SimulatedDetector(sim)  # default noise: misses, jitter, false positives, confusion
-    mapper = Mapper(robot, detector, SimTruthPoseSource(robot), sorted(OBJECT_CLASSES), MapperConfig(camera_period_s=0.2))
+    mapper = Mapper(
+        robot, detector, SimTruthPoseSource(robot), sorted(OBJECT_CLASSES), MapperConfig(camera_period_s=0.2)
+    )
     close_frames = defaultdict(int)
     history = defaultdict(list)
 

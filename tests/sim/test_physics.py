@@ -112,3 +112,14 @@ def test_gripper_holds_a_bottle_while_lifting():
     assert after[2] - before[2] >= 0.10
     assert np.linalg.norm(after - sim.tcp_position()) < 0.07  # still between the jaws
     sim.close()
+
+
+def test_collisions_with_walls_are_counted(room_sim):
+    sim = room_sim
+    sim.reset()
+    sim.step(1.0)
+    assert sim.collision_steps == 0
+    for _ in range(150):
+        sim.set_base_velocity(0.3, 0.0)
+        sim.step(0.1)
+    assert sim.collision_steps > 0

@@ -54,6 +54,13 @@ class GridConfig:
     coverage_max_range_m: float = 1.8
     coverage_half_angle_deg: float = 35.0
     coverage_ray_spacing_deg: float = 1.0
+    # Depth camera obstacles: pixels sampled every this many, up to this range, from this height
+    # (above the depth noise of the floor at that range)
+    depth_pixel_stride: int = 8
+    depth_max_range_m: float = 2.5
+    depth_obstacle_min_height_m: float = 0.15
+    # Depth points this close to the robot's centre are the robot itself
+    self_filter_radius_m: float = 0.40
     # LiDAR layout, for the per-azimuth clearing
     lidar_azimuth_bins: int = 1800
     lidar_num_rings: int = 16
@@ -255,6 +262,49 @@ class NavigationGrids:
         np.minimum.at(bottom, hit, height[in_band].astype(np.float32))
         seen[miss] = True
         seen[hit] = True
+
+    # ----- depth camera -----------------------------------------------------------------------------
+    def update_depth(
+        self, depth_m: np.ndarray, intrinsics: np.ndarray, camera_to_world: np.ndarray, robot_xy=None
+    ) -> None:
+        """Mark obstacles the navigation camera's depth sees inside the height band.
+
+        The VLP-16's lowest ring is 15 deg down: from 1.08 m it sees a 0.45 m coffee table only beyond
+        2.3 m. The depth camera looks down at the floor in front of the robot and fills that gap (marks
+        only; the LiDAR's beams do the clearing).
+        """
+        c = self.config
+        if depth_m is None or np.shape(camera_to_world) != (4, 4) or not np.all(np.isfinite(camera_to_world)):
+            self.stats["depth_frames_dropped"] += 1
+            return
+        step = c.depth_pixel_stride
+        z = np.asarray(depth_m, dtype=np.float64)[::step, ::step]
+        vs, us = np.mgrid[0 : depth_m.shape[0] : step, 0 : depth_m.shape[1] : step]
+        valid = np.isfinite(z) & (z > 0.1) & (z <= c.depth_max_range_m)
+        if not valid.any():
+            return
+        z, u, v = z[valid], us[valid] + 0.5, vs[valid] + 0.5
+        K = intrinsics
+        cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
+        world = cam @ camera_to_world[:3, :3].T + camera_to_world[:3, 3]
+        height = world[:, 2]
+        obstacle = (height >= c.depth_obstacle_min_height_m) & (height <= c.obstacle_max_height_m)
+        if robot_xy is not None:  # the robot's own deck, arm and box are in the bottom of the image
+            obstacle &= np.linalg.norm(world[:, :2] - np.asarray(robot_xy), axis=1) > c.self_filter_radius_m
+        if not obstacle.any():
+            return
+        origin = camera_to_world[:2, 3]
+        self._ensure(origin - c.depth_max_range_m, origin + c.depth_max_range_m)
+        rows, cols = self._index(world[obstacle, :2])
+        hit = np.unique(rows * self.log_odds.shape[1] + cols)
+        flat = self.log_odds.reshape(-1)
+        flat[hit] = np.minimum(flat[hit] + self._l_hit, self._l_max)
+        self.observed.reshape(-1)[hit] = True
+        top, bottom = self.hit_top.reshape(-1), self.hit_bottom.reshape(-1)
+        cell = rows * self.log_odds.shape[1] + cols
+        np.maximum.at(top, cell, height[obstacle].astype(np.float32))
+        np.minimum.at(bottom, cell, height[obstacle].astype(np.float32))
+        self.stats["depth_frames"] += 1
 
     # ----- camera coverage --------------------------------------------------------------------------
     def update_camera(self, camera_to_world: np.ndarray) -> None:

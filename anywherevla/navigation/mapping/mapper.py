@@ -57,7 +57,9 @@ class Mapper:
             self.stats["camera_frames"] += 1
             self.stats["detections"] += len(detections)
             self.semantic_map.update(SemanticFrame.from_sensors(scan, camera, detections, self.pose))
-            self.grids.update_camera(self.pose.as_matrix() @ camera.camera_to_base)
+            camera_to_world = self.pose.as_matrix() @ camera.camera_to_base
+            self.grids.update_depth(camera.depth_m, camera.intrinsics, camera_to_world, (self.pose.x, self.pose.y))
+            self.grids.update_camera(camera_to_world)
         return True
 
     def snapshot(self) -> GridSnapshot:

@@ -279,7 +279,9 @@ class SemanticMap:
         z_min = np.percentile(z, 5)  # robust to the odd noisy pixel
         gate = c.depth_gate_m
         if c.depth_gate_width_factor is not None:
-            gate = min(gate, max(c.voxel_size_m, c.depth_gate_width_factor * (x1 - x0) * z_min / frame.intrinsics[0, 0]))
+            gate = min(
+                gate, max(c.voxel_size_m, c.depth_gate_width_factor * (x1 - x0) * z_min / frame.intrinsics[0, 0])
+            )
         keep = z <= z_min + gate
         K = frame.intrinsics
         u, v, z = us[valid][keep] + 0.5, vs[valid][keep] + 0.5, z[keep]

@@ -1,0 +1,293 @@
+"""The exploration loop: Algorithm 2's goal, driven to, re-evaluated every T_u, until the target is
+found or no valid frontier is left.
+
+Guards against the failure modes frontier explorers are known for:
+- a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
+  and the reason is logged;
+- no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
+  clearly nearer (``switch_ratio``) or the current one stopped being a frontier;
+- a goal reached whose frontier is still there (the camera cannot see past something) is
+  blacklisted too, so the robot never keeps going back or turning in place there;
+- "done" only when Algorithm 2 returns nothing: before that, goals blacklisted for transient reasons
+  (stuck, timeout) get one more chance.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from anywherevla.navigation.exploration.frontiers import FrontierConfig, FrontierSelection, select_frontier_goal
+from anywherevla.navigation.mapping.semantic_map import SemanticObject
+from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.robots.interface import Pose2D
+
+logger = logging.getLogger(__name__)
+
+TRANSIENT_FAILURES = ("stuck", "timeout", "no progress")
+
+
+@dataclass
+class ExplorerConfig:
+    frontier: FrontierConfig = field(default_factory=FrontierConfig)
+    reevaluate_period_s: float = 4.0  # T_u
+    target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
+    blacklist_radius_m: float = 0.5
+    goal_timeout_s: float = 60.0  # a single frontier goal gets this long
+    switch_ratio: float = 0.6  # a new goal replaces the current one when nearer than this fraction
+    max_time_s: float = 600.0
+    initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
+    turn_speed_radps: float = 0.6
+    retries_of_transient_failures: int = 1
+    # A frontier goal inside an obstacle's inflation moves to the nearest reachable cell within this
+    goal_snap_radius_m: float = 0.6
+    # Completeness fallback when Algorithm 2 finds nothing: smaller clusters and gains are accepted
+    fallback_min_cluster_cells: int = 4
+    fallback_min_gain_cells: int = 15
+
+
+@dataclass
+class ExplorationResult:
+    success: bool  # the target was found (or, without a target, the area was explored)
+    reason: str  # "target found", "explored", "timeout", "no reachable frontier"
+    time_s: float
+    target: SemanticObject | None = None
+    goals_reached: int = 0
+    goals_failed: int = 0
+    blacklisted: list[tuple[float, float, str]] = field(default_factory=list)
+    distance_m: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "success": self.success,
+            "reason": self.reason,
+            "time_s": round(self.time_s, 2),
+            "target": self.target.to_dict() if self.target else None,
+            "goals_reached": self.goals_reached,
+            "goals_failed": self.goals_failed,
+            "blacklisted": [list(b) for b in self.blacklisted],
+            "distance_m": round(self.distance_m, 2),
+        }
+
+
+class Explorer:
+    def __init__(self, robot, mapper, navigator, config: ExplorerConfig | None = None):
+        self.robot = robot
+        self.mapper = mapper
+        self.navigator = navigator
+        self.config = config or ExplorerConfig()
+        self._blacklist: list[tuple[np.ndarray, str]] = []
+        self.last_selection: FrontierSelection | None = None
+        self._snapped: dict[tuple, np.ndarray] = {}  # frontier goal -> the reachable point driven to
+
+    # ----- public -----------------------------------------------------------------------------------
+    def explore(
+        self,
+        target_class: str | None = None,
+        center_xy=None,
+        radius_m: float | None = None,
+        timeout_s: float | None = None,
+    ) -> ExplorationResult:
+        c = self.config
+        frontier = c.frontier if radius_m is None else _with_radius(c.frontier, radius_m)
+        timeout = c.max_time_s if timeout_s is None else timeout_s
+        clock = self.robot.clock
+        t0 = clock.now()
+        self.mapper.step()
+        center = np.array([self.mapper.pose.x, self.mapper.pose.y]) if center_xy is None else np.asarray(center_xy)
+        result = ExplorationResult(False, "timeout", 0.0)
+
+        def elapsed() -> float:
+            return clock.now() - t0
+
+        def found() -> SemanticObject | None:
+            if target_class is None:
+                return None
+            return self.mapper.semantic_map.best(target_class, c.target_min_confidence)
+
+        if c.initial_turn:
+            self._turn_in_place(found)
+        retries = c.retries_of_transient_failures
+        while elapsed() < timeout:
+            target = found()
+            if target is not None:
+                return self._finish(result, True, "target found", elapsed(), target)
+            selection = self._select(center, frontier)
+            goal = selection.goal
+            if goal is None:
+                # Algorithm 2 drops frontiers under eta_c cells, such as the strip across a closed-off
+                # door: before calling the area explored, look for any reachable unknown space left.
+                selection = self._select(center, self._relaxed(frontier))
+                goal = selection.goal
+                if goal is not None:
+                    logger.info("exploration: only small frontiers remain; going to one")
+            if goal is None:
+                transient = [b for b in self._blacklist if b[1] in TRANSIENT_FAILURES]
+                if selection.candidates and not transient:
+                    return self._finish(result, target_class is None, "no reachable frontier", elapsed())
+                if transient and retries > 0:
+                    retries -= 1
+                    self._blacklist = [b for b in self._blacklist if b[1] not in TRANSIENT_FAILURES]
+                    logger.info("exploration: retrying %d goals that failed for transient reasons", len(transient))
+                    continue
+                return self._finish(result, target_class is None, "explored", elapsed())
+            goal_xy = self._snapped.get(tuple(np.round(goal.xy, 3)), goal.xy).copy()
+            logger.info(
+                "exploration goal (%.2f, %.2f) yaw %.0f deg, gain %d",
+                goal_xy[0],
+                goal_xy[1],
+                math.degrees(goal.yaw),
+                goal.gain,
+            )
+            state = {"next_eval": clock.now() + c.reevaluate_period_s, "reason": None}
+
+            def should_stop(run, goal_xy=goal_xy, state=state):
+                if found() is not None:
+                    return "target found"
+                if run.now() - run.t0 > c.goal_timeout_s:
+                    return "no progress"
+                if run.now() >= state["next_eval"]:
+                    state["next_eval"] = run.now() + c.reevaluate_period_s
+                    return self._reevaluate(run, goal_xy, center, frontier)
+                return None
+
+            nav = self.navigator.navigate_to(
+                Pose2D(float(goal_xy[0]), float(goal_xy[1]), goal.yaw),
+                timeout_s=min(c.goal_timeout_s + 5.0, max(1.0, timeout - elapsed())),
+                should_stop=should_stop,
+            )
+            result.distance_m += nav.distance_travelled_m
+            if nav.reason == "target found":
+                continue
+            if nav.success:
+                result.goals_reached += 1
+                self._blacklist_if_still_frontier(goal_xy, center, frontier)
+            elif nav.reason in ("frontier gone", "better frontier"):
+                pass
+            else:
+                result.goals_failed += 1
+                self._ban(goal_xy, nav.reason)
+        target = found()
+        if target is not None:
+            return self._finish(result, True, "target found", elapsed(), target)
+        return self._finish(result, False, "timeout", elapsed())
+
+    # ----- steps ------------------------------------------------------------------------------------
+    def _select(self, center, frontier: FrontierConfig) -> FrontierSelection:
+        snapshot = self.mapper.snapshot()
+        pose = self.mapper.pose
+        costmap = Costmap.from_snapshot(snapshot, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
+        field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
+
+        def path_check(goals: np.ndarray) -> np.ndarray:
+            snapped = [self._snap(field_, g) for g in goals]
+            for g, s in zip(goals, snapped, strict=True):
+                if s is not None:
+                    self._snapped[tuple(np.round(g, 3))] = s
+            return np.array([s is not None for s in snapped], dtype=bool)
+
+        self._snapped = {}
+        selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, path_check, self._is_banned)
+        for unreachable in selection.rejected_unreachable:
+            self._ban(unreachable.xy, "no path")
+        self.last_selection = selection
+        return selection
+
+    def _snap(self, field_, goal_xy: np.ndarray) -> np.ndarray | None:
+        """The goal, or the nearest reachable cell within ``goal_snap_radius_m`` when the goal itself is too
+        close to an obstacle (frontier goals near walls often are)."""
+        if field_.reachable(goal_xy[None, :])[0]:
+            return goal_xy
+        costmap = field_.costmap
+        rc = costmap.world_to_cell(goal_xy)
+        r = int(np.ceil(self.config.goal_snap_radius_m / costmap.resolution_m))
+        r0, c0 = max(rc[0] - r, 0), max(rc[1] - r, 0)
+        window = field_.costs[r0 : rc[0] + r + 1, c0 : rc[1] + r + 1]
+        if window.size == 0:
+            return None
+        rows, cols = np.nonzero(np.isfinite(window))
+        if len(rows) == 0:
+            return None
+        cells = np.stack([rows + r0, cols + c0], axis=1)
+        xy = costmap.cell_to_world(cells)
+        d = np.linalg.norm(xy - goal_xy, axis=1)
+        k = int(np.argmin(d))
+        return xy[k] if d[k] <= self.config.goal_snap_radius_m else None
+
+    def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
+        c = self.config
+        return replace(
+            frontier, min_cluster_cells=c.fallback_min_cluster_cells, min_gain_cells=c.fallback_min_gain_cells
+        )
+
+    def _reevaluate(self, run, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> str | None:
+        """Every T_u: keep the current goal unless it stopped being a frontier or a new one is clearly nearer."""
+        snapshot = self.mapper.snapshot()
+        pose = run.pose
+        selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
+        if not selection.candidates:
+            return "frontier gone"
+        near_current = [
+            c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m * 2
+        ]
+        if not near_current:
+            return "frontier gone"
+        remaining = float(np.linalg.norm(goal_xy - [pose.x, pose.y]))
+        best = selection.candidates[0]
+        if best.distance_m < self.config.switch_ratio * remaining and np.linalg.norm(best.xy - goal_xy) > 1.0:
+            return "better frontier"
+        return None
+
+    def _blacklist_if_still_frontier(self, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> None:
+        pose = self.mapper.pose
+        selection = select_frontier_goal(
+            self.mapper.snapshot(), (pose.x, pose.y), center, frontier, None, self._is_banned
+        )
+        if any(np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m for c in selection.candidates):
+            self._ban(goal_xy, "frontier persists after arrival")
+
+    def _turn_in_place(self, found) -> None:
+        c = self.config
+        duration = 2 * math.pi / c.turn_speed_radps
+        clock = self.robot.clock
+        end = clock.now() + duration
+        while clock.now() < end and found() is None:
+            self.robot.send_base_velocity(0.0, c.turn_speed_radps)
+            clock.sleep(0.1)
+            self.mapper.step()
+        self.robot.stop_base()
+
+    # ----- blacklist --------------------------------------------------------------------------------
+    def _ban(self, xy, reason: str) -> None:
+        xy = np.asarray(xy, dtype=np.float64)
+        if self._is_banned(xy[None, :])[0]:
+            return
+        self._blacklist.append((xy, reason))
+        logger.info("exploration: blacklisted the goal (%.2f, %.2f): %s", xy[0], xy[1], reason)
+
+    def _is_banned(self, goals: np.ndarray) -> np.ndarray:
+        goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
+        if not self._blacklist:
+            return np.zeros(len(goals), dtype=bool)
+        banned = np.array([b[0] for b in self._blacklist])
+        return np.min(np.linalg.norm(goals[:, None, :] - banned[None], axis=2), axis=1) < self.config.blacklist_radius_m
+
+    @property
+    def blacklist(self) -> list[tuple[float, float, str]]:
+        return [(float(xy[0]), float(xy[1]), reason) for xy, reason in self._blacklist]
+
+    def _finish(
+        self, result: ExplorationResult, success: bool, reason: str, time_s: float, target: SemanticObject | None = None
+    ) -> ExplorationResult:
+        self.robot.stop_base()
+        result.success, result.reason, result.time_s, result.target = success, reason, time_s, target
+        result.blacklisted = self.blacklist
+        logger.info("exploration ended: %s after %.1f s", reason, time_s)
+        return result
+
+
+def _with_radius(config: FrontierConfig, radius_m: float) -> FrontierConfig:
+    return replace(config, exploration_radius_m=radius_m)

@@ -1,0 +1,35 @@
+"""Motion: costmap, global planner, path follower and the navigator that ties them to the robot.
+
+What Nav2 (NavFn + a local controller) did for the paper's authors: the occupancy grid inflated by the
+robot's radius (:mod:`.costmap`), the cheapest 8-connected path on it (:mod:`.planner`), regulated pure
+pursuit for the differential drive (:mod:`.follower`), and ``Navigator.navigate_to`` (:mod:`.navigator`)
+with periodic replanning and recovery on the robot's clock.
+"""
+
+from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
+from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
+from anywherevla.navigation.motion.navigator import (
+    RECOVERIES,
+    NavigationResult,
+    Navigator,
+    NavigatorConfig,
+    register_recovery,
+)
+from anywherevla.navigation.motion.planner import DistanceField, GlobalPlanner, Plan, PlannerConfig
+
+__all__ = [
+    "RECOVERIES",
+    "Costmap",
+    "CostmapConfig",
+    "DistanceField",
+    "FollowStatus",
+    "FollowerConfig",
+    "GlobalPlanner",
+    "NavigationResult",
+    "Navigator",
+    "NavigatorConfig",
+    "Plan",
+    "PlannerConfig",
+    "RegulatedPurePursuit",
+    "register_recovery",
+]

@@ -1,0 +1,537 @@
+"""Navigate to a pose: costmap, global plan, path following, replanning and recovery on the robot's clock.
+
+What Nav2's ``NavigateToPose`` did for the paper's authors (NavFn + DWB), on the common robot
+interface only, so it runs on the real HermesBot and in the simulator alike::
+
+    navigator = Navigator(robot, mapper)
+    result = navigator.navigate_to(Pose2D(3.0, 1.5, 0.0), timeout_s=120)
+    result.success, result.reason        # True, "reached"
+
+Each control cycle (0.1 s on ``robot.clock``):
+
+1. ``mapper.step()`` integrates the new scan and gives the pose (``mapper.pose``);
+2. the costmap is rebuilt from the grids (people walking appear as occupied cells);
+3. replan every ``replan_period_s``, and at once when the path ahead crosses the lethal zone;
+4. the follower turns pose + path into ``robot.send_base_velocity(v, w)``;
+5. no progress for ``stuck_timeout_s``: a recovery (back off, rotate: chosen by name in the config),
+   then a replan; after ``max_recoveries`` the navigation gives up. When replanning fails (a new
+   obstacle closes the way, or the goal turns out to be in an obstacle), the robot stands still,
+   mapping, and retries; after ``planning_patience_s`` a goal problem ends the navigation and any
+   other failure runs a recovery.
+
+The base is stopped (``robot.stop_base()``) however the navigation ends. Results carry a short
+reason: ``"reached"``, ``"timeout"``, ``"stuck"``, or the planner's (``"no path"``,
+``"goal in collision"``, ``"goal outside map"``, ...).
+
+Planner, follower and recoveries are interchangeable (Nav2's plugins): pass any object with the
+planner's ``plan(costmap, start_xy, goal_xy) -> Plan`` or the follower's
+``reset()`` / ``step(pose, path, costmap, goal_yaw) -> (v, w, status)``; recoveries are looked up by
+name in :data:`RECOVERIES` (add one with :func:`register_recovery`).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
+from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
+from anywherevla.navigation.motion.planner import (
+    GOAL_IN_COLLISION,
+    GOAL_IN_UNKNOWN,
+    GOAL_OUTSIDE_MAP,
+    GlobalPlanner,
+    Plan,
+    PlannerConfig,
+)
+from anywherevla.robots.interface import Pose2D
+
+logger = logging.getLogger(__name__)
+
+REACHED = "reached"
+TIMEOUT = "timeout"
+STUCK = "stuck"
+NO_MAP = "no map"
+# Planning failures that moving the robot does not cure.
+GOAL_FAILURES = frozenset({GOAL_IN_COLLISION, GOAL_IN_UNKNOWN, GOAL_OUTSIDE_MAP})
+
+
+# ----- configuration and result -------------------------------------------------------------------------
+
+
+@dataclass
+class NavigatorConfig:
+    """The navigation loop's settings (units in the names) and those of its parts."""
+
+    # Control cycle on the robot's clock (the LiDAR's 10 Hz).
+    control_period_s: float = 0.1
+    # Replan this often even when the path stays clear (Nav2's 1 Hz replanning).
+    replan_period_s: float = 1.0
+    # A blocked path is replanned at once, but not more often than this.
+    min_replan_interval_s: float = 0.3
+    # A periodic replan replaces the path only when its cost is lower by this fraction (or the path is
+    # blocked): no flip-flopping between two ways round a person.
+    replan_improvement_ratio: float = 0.15
+    # When replanning keeps failing this long (the robot standing still meanwhile): a goal problem
+    # ("goal in collision", "goal outside map", "goal in unknown space") ends the navigation, any
+    # other ("no path": a person in a door?) runs a recovery.
+    planning_patience_s: float = 5.0
+    # The path this far ahead of the robot is checked against the lethal zone every cycle.
+    blocked_check_distance_m: float = 3.0
+    # navigate_to's time limit when none is given.
+    timeout_s: float = 180.0
+    # Progress: the robot must move this far within stuck_timeout_s (turning to the goal's yaw at the
+    # end counts as progress, turning elsewhere does not).
+    progress_distance_m: float = 0.15
+    stuck_timeout_s: float = 8.0
+    # Recoveries when stuck, run in this order each time (names in RECOVERIES); then a replan.
+    recovery_behaviors: tuple[str, ...] = ("back_off", "spin")
+    # Give up after this many recoveries (reason: the last planning failure, else "stuck").
+    max_recoveries: int = 3
+    # back_off: drive backwards this far at this speed (skipped where the rear is blocked).
+    backoff_distance_m: float = 0.20
+    backoff_speed_mps: float = 0.10
+    # spin: rotate in place this much (alternating direction) at this rate.
+    spin_angle_rad: float = 1.57
+    spin_speed_radps: float = 0.6
+    # wait: stand still this long (a person may walk away).
+    wait_s: float = 2.0
+    # At the start, wait this long at most for the first scan to reach the grids.
+    map_wait_s: float = 2.0
+    costmap: CostmapConfig = field(default_factory=CostmapConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+
+    def __post_init__(self) -> None:
+        for name, sub in (("costmap", CostmapConfig), ("planner", PlannerConfig), ("follower", FollowerConfig)):
+            if isinstance(getattr(self, name), dict):
+                setattr(self, name, sub(**getattr(self, name)))
+        positive = ("control_period_s", "replan_period_s", "timeout_s", "stuck_timeout_s", "progress_distance_m")
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"NavigatorConfig.{name} must be a positive number, got {value!r}")
+        if self.max_recoveries < 0:
+            raise ValueError(f"NavigatorConfig.max_recoveries must be >= 0, got {self.max_recoveries!r}")
+        self.recovery_behaviors = tuple(self.recovery_behaviors)
+        unknown = [name for name in self.recovery_behaviors if name not in RECOVERIES]
+        if unknown:
+            raise ValueError(f"NavigatorConfig.recovery_behaviors: unknown {unknown}; known: {', '.join(RECOVERIES)}")
+
+
+@dataclass(frozen=True)
+class NavigationResult:
+    """How a navigation ended.
+
+    success: the goal was reached within the tolerances; reason: ``"reached"`` or why not;
+    path_length_m: length of the first global plan (0 when none); time_s: on the robot's clock;
+    replans: plans made after the first; recoveries: recovery runs; distance_travelled_m: what the
+    base drove (by the pose); final_pose: the pose at the end (map frame).
+    """
+
+    success: bool
+    reason: str
+    path_length_m: float
+    time_s: float
+    replans: int
+    recoveries: int
+    distance_travelled_m: float = 0.0
+    final_pose: Pose2D | None = None
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        pose = self.final_pose
+        out["final_pose"] = None if pose is None else {"x": pose.x, "y": pose.y, "yaw": pose.yaw}
+        return out
+
+
+class PathPlanner(Protocol):
+    def plan(self, costmap: Costmap, start_xy, goal_xy) -> Plan: ...
+
+
+class PathFollower(Protocol):
+    def reset(self) -> None: ...
+
+    def step(self, pose: Pose2D, path, costmap: Costmap | None = None, goal_yaw: float | None = None): ...
+
+
+# ----- recoveries ---------------------------------------------------------------------------------------
+
+Recovery = Callable[["NavigationRun"], None]
+RECOVERIES: dict[str, Recovery] = {}
+
+
+def register_recovery(name: str) -> Callable[[Recovery], Recovery]:
+    """Decorator: make ``fn(run)`` a recovery behaviour called ``name`` (``run``: a :class:`NavigationRun`)."""
+
+    def decorate(fn: Recovery) -> Recovery:
+        RECOVERIES[name] = fn
+        return fn
+
+    return decorate
+
+
+@register_recovery("back_off")
+def back_off(run: NavigationRun) -> None:
+    """Drive straight back ``backoff_distance_m`` unless that would go deeper into the lethal zone."""
+    c = run.config
+    start = run.pose
+    heading = np.array([math.cos(start.yaw), math.sin(start.yaw)])
+    behind = np.array([start.x, start.y]) - heading[None, :] * np.linspace(0.05, c.backoff_distance_m + 0.1, 6)[:, None]
+    costmap = run.costmap
+    here_clearance = float(costmap.clearance_at([start.x, start.y]))
+    lethal = costmap.is_lethal(behind) & (costmap.clearance_at(behind) < here_clearance)
+    if lethal.any():
+        logger.debug("back_off skipped: the rear is blocked")
+        return
+    limit = c.backoff_distance_m / max(c.backoff_speed_mps, 1e-3) * 2.0
+    t0 = run.now()
+    while run.now() - t0 < limit and not run.timed_out():
+        pose = run.pose
+        if math.hypot(pose.x - start.x, pose.y - start.y) >= c.backoff_distance_m:
+            break
+        run.drive(-c.backoff_speed_mps, 0.0)
+    run.drive_stop()
+
+
+@register_recovery("spin")
+def spin(run: NavigationRun) -> None:
+    """Rotate in place ``spin_angle_rad``, alternating the direction from one recovery to the next."""
+    c = run.config
+    direction = 1.0 if run.recoveries % 2 == 0 else -1.0
+    turned, last = 0.0, run.pose.yaw
+    limit = c.spin_angle_rad / max(c.spin_speed_radps, 1e-3) * 2.0
+    t0 = run.now()
+    while turned < c.spin_angle_rad and run.now() - t0 < limit and not run.timed_out():
+        run.drive(0.0, direction * c.spin_speed_radps)
+        yaw = run.pose.yaw
+        turned += abs(_wrap(yaw - last))
+        last = yaw
+    run.drive_stop()
+
+
+@register_recovery("wait")
+def wait(run: NavigationRun) -> None:
+    """Stand still for ``wait_s``, mapping (a person in the way may walk on)."""
+    t0 = run.now()
+    while run.now() - t0 < run.config.wait_s and not run.timed_out():
+        run.drive(0.0, 0.0)
+
+
+# ----- the navigator ------------------------------------------------------------------------------------
+
+
+class Navigator:
+    """Drives the robot to goal poses on the mapper's grids; see the module docstring."""
+
+    def __init__(
+        self,
+        robot,
+        mapper,
+        pose_source=None,
+        config: NavigatorConfig | None = None,
+        planner: PathPlanner | None = None,
+        follower: PathFollower | None = None,
+    ):
+        """robot: the robot interface (``clock``, ``send_base_velocity``, ``stop_base``); mapper: anything
+        with ``step()``, ``snapshot() -> GridSnapshot`` and ``pose`` (the map-frame pose after a step).
+
+        pose_source: by default the pose is the mapper's; pass one (``update() -> Pose2D``, in the
+        grids' frame) to drive on another. planner / follower: replace the default Dijkstra planner
+        and regulated pure pursuit.
+        """
+        self.robot = robot
+        self.mapper = mapper
+        self.pose_source = pose_source
+        self.config = config or NavigatorConfig()
+        self.planner = planner if planner is not None else GlobalPlanner(self.config.planner)
+        self.follower = follower if follower is not None else RegulatedPurePursuit(self.config.follower)
+        self.last_plan: Plan | None = None
+        self.last_costmap: Costmap | None = None
+
+    def navigate_to(
+        self, goal, timeout_s: float | None = None, should_stop: Callable[[NavigationRun], str | None] | None = None
+    ) -> NavigationResult:
+        """Drive to ``goal``: a :class:`Pose2D` or ``(x, y, yaw | None)`` / ``(x, y)`` in the map frame.
+
+        With a yaw, the robot turns in place to it at the end (0.16 rad); without, any heading will do.
+        Returns when the goal is reached, the time runs out (``timeout_s``, default the config's), or
+        planning or recovery gives up. The base is always stopped on return.
+
+        should_stop(run) is called every control cycle; a returned string ends the run with that reason
+        (the explorer uses it to stop when the target is found or a better frontier appears).
+        """
+        goal_xy, goal_yaw = _parse_goal(goal)
+        timeout = self.config.timeout_s if timeout_s is None else float(timeout_s)
+        if not (math.isfinite(timeout) and timeout > 0):
+            raise ValueError(f"timeout_s must be a positive number, got {timeout_s!r}")
+        run = NavigationRun(self, goal_xy, goal_yaw, timeout, should_stop)
+        try:
+            reason = run.execute()
+        finally:
+            self.robot.stop_base()
+        result = run.result(reason)
+        logger.info(
+            "navigation to (%.2f, %.2f): %s after %.1f s, %d replans, %d recoveries",
+            goal_xy[0],
+            goal_xy[1],
+            result.reason,
+            result.time_s,
+            result.replans,
+            result.recoveries,
+        )
+        return result
+
+    def plan_to(self, goal) -> Plan:
+        """A plan from the current pose on the current map, without moving (calls ``mapper.step()`` once)."""
+        goal_xy, _ = _parse_goal(goal)
+        self.mapper.step()
+        pose = self._read_pose()
+        costmap = self.build_costmap(pose)
+        return self.planner.plan(costmap, (pose.x, pose.y), goal_xy)
+
+    def build_costmap(self, pose: Pose2D) -> Costmap:
+        """The costmap of the mapper's current grids, cropped around the known cells and the robot."""
+        costmap = Costmap.from_snapshot(self.mapper.snapshot(), self.config.costmap, include_xy=[pose.x, pose.y])
+        self.last_costmap = costmap
+        return costmap
+
+    def _read_pose(self) -> Pose2D:
+        pose = self.pose_source.update() if self.pose_source is not None else self.mapper.pose
+        if pose is None:
+            raise RuntimeError("Navigator: no pose yet (the mapper has not stepped and no pose source is given)")
+        return pose
+
+
+class NavigationRun:
+    """The state of one ``navigate_to`` call, and what a recovery behaviour may use.
+
+    Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
+    ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far). Act: ``drive(v, w)`` commands the base for
+    one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
+    ``timed_out()`` tell the time on the robot's clock.
+    """
+
+    def __init__(
+        self,
+        navigator: Navigator,
+        goal_xy: np.ndarray,
+        goal_yaw: float | None,
+        timeout_s: float,
+        should_stop: Callable[[NavigationRun], str | None] | None = None,
+    ):
+        self.navigator = navigator
+        self.config = navigator.config
+        self.robot = navigator.robot
+        self.clock = navigator.robot.clock
+        self.goal_xy, self.goal_yaw = goal_xy, goal_yaw
+        self.timeout_s = timeout_s
+        self.t0 = self.clock.now()
+        self.next_tick = self.t0
+        self.replans = 0
+        self.recoveries = 0
+        self.first_length_m = 0.0
+        self.travelled_m = 0.0
+        self.pose: Pose2D | None = None
+        self.costmap: Costmap | None = None
+        self.path: np.ndarray | None = None
+        self.last_failure: str | None = None
+        self.last_plan_s = -math.inf
+        self.should_stop = should_stop
+
+    # -- the loop --
+    def now(self) -> float:
+        return self.clock.now()
+
+    def timed_out(self) -> bool:
+        return self.now() - self.t0 >= self.timeout_s
+
+    def sense(self) -> None:
+        """Map the latest scan, read the pose and rebuild the costmap."""
+        self.navigator.mapper.step()
+        pose = self.navigator._read_pose()
+        if self.pose is not None:
+            self.travelled_m += math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
+        self.pose = pose
+        self.costmap = self.navigator.build_costmap(pose)
+
+    def tick(self) -> None:
+        """Wait for the next control cycle, then sense."""
+        self.next_tick += self.config.control_period_s
+        self.clock.sleep(max(0.0, self.next_tick - self.now()))
+        self.next_tick = max(self.next_tick, self.now() - self.config.control_period_s)  # never catch up a backlog
+        self.sense()
+
+    def drive(self, v: float, w: float) -> None:
+        """Command (v, w) for one control cycle (recoveries use this)."""
+        self.robot.send_base_velocity(float(v), float(w))
+        self.tick()
+
+    def drive_stop(self) -> None:
+        self.robot.stop_base()
+
+    def replan(self, blocked: bool = True) -> bool:
+        """Plan from the current pose; False (and ``last_failure``) when the planner fails.
+
+        blocked=False (a periodic replan of a clear path): the new path replaces the old one only
+        when it is cheaper by ``replan_improvement_ratio``, when the planner can cost paths.
+        """
+        planner = self.navigator.planner
+        plan = planner.plan(self.costmap, (self.pose.x, self.pose.y), self.goal_xy)
+        self.navigator.last_plan = plan
+        self.last_plan_s = self.now()
+        if self.path is not None:
+            self.replans += 1
+        if not plan:
+            self.last_failure = plan.reason
+            return False
+        self.last_failure = None
+        if self.path is None:
+            self.first_length_m = plan.length_m
+        elif not blocked and hasattr(planner, "path_cost"):
+            ahead = self._path_ahead()
+            current = planner.path_cost(self.costmap, np.concatenate([[[self.pose.x, self.pose.y]], ahead]))
+            if plan.cost >= (1.0 - self.config.replan_improvement_ratio) * current:
+                return True  # keep following the current path
+        self.path = plan.path
+        self.navigator.follower.reset()
+        return True
+
+    def execute(self) -> str:
+        c = self.config
+        self.sense()
+        while not self.costmap.known.any() and self.now() - self.t0 < c.map_wait_s:
+            self.tick()
+        if not self.costmap.known.any():
+            return NO_MAP
+        if not self.replan():
+            return self.last_failure
+        follower = self.navigator.follower
+        checkpoint, checkpoint_s = self.pose, self.now()
+        failing_since: float | None = None  # replanning has failed since then: the robot stands still
+        blocked = False
+        while True:
+            if self.timed_out():
+                return TIMEOUT
+            if self.should_stop is not None:
+                reason = self.should_stop(self)
+                if reason:
+                    return reason
+            since_plan = self.now() - self.last_plan_s
+            urgent = failing_since is not None or blocked or self._path_blocked()
+            turning_at_goal = getattr(follower, "position_reached", False)  # only the goal yaw is left
+            due = (urgent and since_plan >= c.min_replan_interval_s) or since_plan >= c.replan_period_s
+            if due and not turning_at_goal:
+                if self.replan(blocked=urgent):
+                    failing_since = None
+                elif failing_since is None:
+                    failing_since = self.now()
+            if failing_since is not None:
+                if self.now() - failing_since >= c.planning_patience_s:
+                    if self.last_failure in GOAL_FAILURES or self.recoveries >= c.max_recoveries:
+                        return self.last_failure
+                    self.recover()
+                    failing_since = None if self.last_failure is None else self.now()
+                else:
+                    self.drive(0.0, 0.0)
+                checkpoint, checkpoint_s = self.pose, self.now()
+                continue
+            v, w, status = follower.step(self.pose, self.path, self.costmap, self.goal_yaw)
+            if status == FollowStatus.REACHED:
+                return REACHED
+            blocked = status == FollowStatus.BLOCKED
+            self.drive(v, w)
+            if turning_at_goal or _moved(checkpoint, self.pose, c.progress_distance_m):
+                checkpoint, checkpoint_s = self.pose, self.now()
+            elif self.now() - checkpoint_s >= c.stuck_timeout_s:
+                if self.recoveries >= c.max_recoveries:
+                    return self.last_failure or STUCK
+                self.recover()
+                failing_since = None if self.last_failure is None else self.now()
+                checkpoint, checkpoint_s = self.pose, self.now()
+
+    def recover(self) -> None:
+        """Run the configured recovery behaviours, then replan."""
+        logger.info("navigation stuck at (%.2f, %.2f): recovery %d", self.pose.x, self.pose.y, self.recoveries + 1)
+        self.robot.stop_base()
+        for name in self.config.recovery_behaviors:
+            if self.timed_out():
+                break
+            RECOVERIES[name](self)
+        self.recoveries += 1
+        self.replan()
+
+    def _path_ahead(self) -> np.ndarray:
+        """The current path from the follower's progress on (the whole path if it cannot tell)."""
+        follower = self.navigator.follower
+        remaining = follower.remaining_path() if hasattr(follower, "remaining_path") else None
+        return self.path if remaining is None or len(remaining) == 0 else remaining
+
+    def _path_blocked(self) -> bool:
+        """Whether the path ahead (``blocked_check_distance_m``) now crosses the lethal zone."""
+        ahead = self._path_ahead()
+        steps = np.linalg.norm(np.diff(ahead, axis=0), axis=1)
+        ahead = ahead[: int(np.searchsorted(np.cumsum(steps), self.config.blocked_check_distance_m)) + 2]
+        lethal = self.costmap.is_lethal(ahead)
+        if not lethal.any():
+            return False
+        # the part of the path still inside the lethal zone the robot is in (pushed near a wall) is fine
+        first_clear = int(np.argmax(~lethal)) if (~lethal).any() else len(lethal)
+        return bool(lethal[first_clear:].any())
+
+    def result(self, reason: str) -> NavigationResult:
+        return NavigationResult(
+            success=reason == REACHED,
+            reason=reason,
+            path_length_m=float(self.first_length_m),
+            time_s=float(self.now() - self.t0),
+            replans=self.replans,
+            recoveries=self.recoveries,
+            distance_travelled_m=float(self.travelled_m),
+            final_pose=self.pose,
+        )
+
+
+# ----- helpers ------------------------------------------------------------------------------------------
+
+
+def _parse_goal(goal) -> tuple[np.ndarray, float | None]:
+    if isinstance(goal, Pose2D):
+        xy, yaw = (goal.x, goal.y), goal.yaw
+    elif isinstance(goal, Sequence | np.ndarray) and len(goal) in (2, 3):
+        xy, yaw = (goal[0], goal[1]), (goal[2] if len(goal) == 3 else None)
+    else:
+        raise ValueError(f"goal must be a Pose2D or (x, y[, yaw | None]) in metres and radians, got {goal!r}")
+    try:
+        point = np.array([float(xy[0]), float(xy[1])])
+        yaw = None if yaw is None else float(yaw)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"goal must hold numbers, got {goal!r}") from error
+    if not np.all(np.isfinite(point)) or (yaw is not None and not math.isfinite(yaw)):
+        raise ValueError(f"goal must be finite, got {goal!r}")
+    return point, yaw
+
+
+def _moved(a: Pose2D, b: Pose2D, distance_m: float) -> bool:
+    return math.hypot(b.x - a.x, b.y - a.y) >= distance_m
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+__all__ = [
+    "RECOVERIES",
+    "NavigationResult",
+    "NavigationRun",
+    "Navigator",
+    "NavigatorConfig",
+    "PathFollower",
+    "PathPlanner",
+    "register_recovery",
+]

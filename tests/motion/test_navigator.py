@@ -1,0 +1,323 @@
+import ast
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import anywherevla.navigation.motion.navigator as navigator_module
+from anywherevla.navigation.mapping.grids import OCCUPIED
+from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.navigation.motion.navigator import (
+    RECOVERIES,
+    NavigationResult,
+    Navigator,
+    NavigatorConfig,
+    register_recovery,
+)
+from anywherevla.robots.interface import Pose2D
+from tests.motion import snapshot, wall_x, walled_room
+
+# ----- a kinematic robot and a fixed map: the navigator's logic without the simulator ---------------------
+
+
+class _SimulatedClock:
+    def __init__(self, robot):
+        self.robot = robot
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep(self, duration_s: float) -> None:
+        steps = max(0, int(round(duration_s / 0.01)))
+        for _ in range(steps):
+            self.robot.integrate(0.01)
+        self.t += steps * 0.01
+
+
+class _KinematicRobot:
+    """An ideal unicycle; ``wheels_turn=False`` makes it stuck (commands are taken, nothing moves)."""
+
+    def __init__(self, pose=(1.0, 1.0, 0.0), wheels_turn=True, speed_scale=1.0):
+        self.x, self.y, self.yaw = pose
+        self.cmd = (0.0, 0.0)
+        self.wheels_turn = wheels_turn
+        self.speed_scale = speed_scale
+        self.clock = _SimulatedClock(self)
+        self.stops = 0
+        self.commands = []
+
+    def integrate(self, dt):
+        if not self.wheels_turn:
+            return
+        v, w = self.cmd[0] * self.speed_scale, self.cmd[1] * self.speed_scale
+        mid = self.yaw + w * dt / 2
+        self.x += v * dt * math.cos(mid)
+        self.y += v * dt * math.sin(mid)
+        self.yaw = (self.yaw + w * dt + math.pi) % (2 * math.pi) - math.pi
+
+    def read_pose(self) -> Pose2D:
+        return Pose2D(self.x, self.y, self.yaw, self.clock.t)
+
+    def send_base_velocity(self, v_mps, w_radps):
+        self.cmd = (v_mps, w_radps)
+        self.commands.append(self.cmd)
+
+    def stop_base(self):
+        self.cmd = (0.0, 0.0)
+        self.stops += 1
+
+
+class _FixedMapper:
+    """The mapper's interface on hand-made grids; ``later`` swaps in another grid after some seconds."""
+
+    def __init__(self, robot, occupancy, later=None):
+        self.robot = robot
+        self.snap = snapshot(occupancy)
+        self.later = None if later is None else (later[0], snapshot(later[1]))
+        self.pose = None
+        self.steps = 0
+
+    def step(self):
+        self.steps += 1
+        self.pose = self.robot.read_pose()
+        if self.later is not None and self.robot.clock.now() >= self.later[0]:
+            self.snap = self.later[1]
+        return True
+
+    def snapshot(self):
+        return self.snap
+
+
+def _two_rooms(door=(2.0, 2.9)) -> np.ndarray:
+    return wall_x(walled_room(8.0, 5.0), 4.0, door)
+
+
+def test_reaches_a_goal_in_the_next_room_with_its_yaw():
+    robot = _KinematicRobot((1.0, 1.0, math.pi))
+    navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()))
+    result = navigator.navigate_to(Pose2D(7.0, 4.0, math.pi / 2), timeout_s=120)
+    assert isinstance(result, NavigationResult)
+    assert result.success and result.reason == "reached", result
+    assert math.hypot(robot.x - 7.0, robot.y - 4.0) <= 0.05
+    assert abs((robot.yaw - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi) <= 0.16
+    assert result.path_length_m > 6.0 and result.time_s > result.path_length_m / 0.3
+    assert result.distance_travelled_m == pytest.approx(result.path_length_m, rel=0.15)
+    assert result.recoveries == 0 and robot.cmd == (0.0, 0.0) and robot.stops >= 1
+    commands = np.array(robot.commands)
+    assert np.all(np.abs(commands) <= [0.3 + 1e-9, 0.8 + 1e-9])
+    assert result.to_dict()["final_pose"]["x"] == pytest.approx(robot.x, abs=0.05)
+
+
+def test_goal_tuple_without_yaw_and_immediate_failures():
+    robot = _KinematicRobot()
+    navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()))
+    assert navigator.navigate_to((2.5, 3.0), timeout_s=60).success
+    for goal, reason in (((4.04, 1.0, None), "goal in collision"), ((40.0, 1.0), "goal outside map")):
+        result = navigator.navigate_to(goal)
+        assert not result.success and result.reason == reason and result.time_s == 0.0
+    closed = Navigator(robot, _FixedMapper(robot, _two_rooms(door=None)))
+    result = closed.navigate_to((7.0, 4.0))
+    assert result.reason == "no path" and result.time_s == 0.0
+    with pytest.raises(ValueError, match="goal"):
+        navigator.navigate_to((1.0,))
+    with pytest.raises(ValueError, match="timeout_s"):
+        navigator.navigate_to((2.0, 2.0), timeout_s=0.0)
+
+
+def test_replans_round_an_obstacle_that_appears_on_the_path():
+    robot = _KinematicRobot((1.0, 2.5, 0.0))
+    later = walled_room(8.0, 5.0)
+    later[22:40, 48:52] = OCCUPIED  # a block across the straight line at x = 3.9 m, y = 1.8 .. 3.2 m
+    mapper = _FixedMapper(robot, walled_room(8.0, 5.0), later=(3.0, later))
+    navigator = Navigator(robot, mapper)
+    poses = []
+    original_step = navigator.follower.step
+
+    def recording_step(pose, path, costmap, goal_yaw):
+        poses.append((pose.x, pose.y))
+        return original_step(pose, path, costmap, goal_yaw)
+
+    navigator.follower.step = recording_step
+    result = navigator.navigate_to((7.0, 2.5, 0.0), timeout_s=120)
+    assert result.success, result
+    assert result.replans >= 1
+    final_map = Costmap.from_snapshot(snapshot(later))
+    assert not final_map.is_lethal(np.array(poses)[len(poses) // 2 :]).any()
+
+
+def test_stuck_robot_recovers_then_gives_up():
+    robot = _KinematicRobot(wheels_turn=False)
+    config = NavigatorConfig(stuck_timeout_s=2.0, max_recoveries=2, spin_angle_rad=0.5)
+    navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()), config=config)
+    start = time.perf_counter()
+    result = navigator.navigate_to((7.0, 4.0), timeout_s=120)
+    assert not result.success and result.reason == "stuck"
+    assert result.recoveries == 2
+    assert robot.cmd == (0.0, 0.0)
+    assert any(v < 0 for v, _ in robot.commands)  # backed off
+    assert result.time_s < 60 and time.perf_counter() - start < 20
+
+
+def test_timeout_and_a_goal_that_becomes_lethal():
+    slow = _KinematicRobot(speed_scale=0.1)
+    result = Navigator(slow, _FixedMapper(slow, _two_rooms())).navigate_to((7.0, 4.0), timeout_s=5.0)
+    assert not result.success and result.reason == "timeout"
+    assert result.time_s == pytest.approx(5.0, abs=0.2) and slow.cmd == (0.0, 0.0)
+    later = _two_rooms()
+    later[45:55, 85:90] = OCCUPIED  # furniture found where the goal is
+    robot = _KinematicRobot()
+    mapper = _FixedMapper(robot, _two_rooms(), later=(2.0, later))
+    result = Navigator(robot, mapper).navigate_to((7.0, 4.0), timeout_s=120)
+    assert not result.success and result.reason == "goal in collision"
+    assert result.time_s < 2.0 + NavigatorConfig().planning_patience_s + 1.5
+
+
+def test_config_and_recovery_registry():
+    with pytest.raises(ValueError, match="recovery_behaviors"):
+        NavigatorConfig(recovery_behaviors=("dance",))
+    with pytest.raises(ValueError, match="control_period_s"):
+        NavigatorConfig(control_period_s=0.0)
+    config = NavigatorConfig(follower={"max_linear_speed_mps": 0.2})
+    assert config.follower.max_linear_speed_mps == 0.2
+    assert {"back_off", "spin", "wait"} <= set(RECOVERIES)
+    calls = []
+
+    @register_recovery("test_note")
+    def note(run):
+        calls.append(run.now())
+
+    try:
+        robot = _KinematicRobot(wheels_turn=False)
+        config = NavigatorConfig(recovery_behaviors=("test_note",), stuck_timeout_s=1.0, max_recoveries=1)
+        result = Navigator(robot, _FixedMapper(robot, _two_rooms()), config=config).navigate_to((7.0, 4.0))
+        assert result.recoveries == 1 and len(calls) == 1
+    finally:
+        RECOVERIES.pop("test_note")
+
+
+def test_navigator_does_not_depend_on_the_simulator():
+    tree = ast.parse(Path(navigator_module.__file__).read_text())
+    imported = [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
+    imported += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+    assert not [name for name in imported if name.startswith("anywherevla.sim")]
+
+
+# ----- in the simulator ---------------------------------------------------------------------------------
+
+
+class _NoDetections:
+    def detect(self, rgb, classes):
+        return []
+
+
+class _ContactWatch:
+    """Wraps the robot's clock: after every 20 ms of physics, records contacts of the robot with anything else."""
+
+    def __init__(self, robot):
+        import mujoco
+
+        self.inner = robot.clock
+        self.sim = robot.simulation
+        model = self.sim.model
+        base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "base")
+        self.robot_geom = model.body_rootid[model.geom_bodyid] == base
+        self.names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)]
+        self.contacts: set[tuple[str, str]] = set()
+
+    def now(self) -> float:
+        return self.inner.now()
+
+    def sleep(self, duration_s: float) -> None:
+        chunks = max(1, int(round(duration_s / 0.02)))
+        for _ in range(chunks):
+            self.inner.sleep(duration_s / chunks)
+            data = self.sim.data
+            if data.ncon == 0:
+                continue
+            a, b = data.contact.geom1[: data.ncon], data.contact.geom2[: data.ncon]
+            for i in np.flatnonzero(self.robot_geom[a] != self.robot_geom[b]):
+                pair = (self.names[a[i]], self.names[b[i]])
+                if "floor" not in pair:
+                    self.contacts.add(pair)
+
+
+def _sim_navigator(world):
+    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
+    from anywherevla.sim import HermesBotSim, HermesBotSimConfig
+    from anywherevla.sim.truth_pose import SimTruthPoseSource
+
+    robot = HermesBotSim(HermesBotSimConfig(world=str(world), camera_names=[]))
+    robot.connect()
+    watch = _ContactWatch(robot)
+    robot.clock = watch
+    # the camera (and so the semantic map) is not needed to drive: one frame at the start only
+    mapper = Mapper(robot, _NoDetections(), SimTruthPoseSource(robot), [], MapperConfig(camera_period_s=1e9))
+    return robot, watch, Navigator(robot, mapper)
+
+
+def _in_odometry(sim, x, y, yaw):
+    """A world-frame goal in the odometry frame the grids and the pose are in."""
+    from anywherevla.sim.truth_pose import world_to_odometry
+
+    return world_to_odometry(sim, Pose2D(x, y, yaw))
+
+
+def test_drives_through_a_door_to_the_kitchen_without_touching_anything():
+    robot, watch, navigator = _sim_navigator("apartment")
+    sim = robot.simulation
+    try:
+        goal = (8.0, 2.0, math.pi / 2)  # kitchen, through the door at (6, 2.5); start (2.8, 1.3) in the living room
+        result = navigator.navigate_to(_in_odometry(sim, *goal), timeout_s=90)
+        truth = sim.true_pose()
+        assert result.success and result.reason == "reached", result
+        assert math.hypot(truth.x - goal[0], truth.y - goal[1]) <= 0.05 + 0.01
+        assert abs((truth.yaw - goal[2] + math.pi) % (2 * math.pi) - math.pi) <= 0.16 + 0.02
+        assert watch.contacts == set(), watch.contacts
+        robot.clock.sleep(0.3)
+        assert np.allclose(sim.base_command, 0.0, atol=1e-6)  # stopped
+    finally:
+        robot.disconnect()
+
+
+def test_goal_outside_the_walls_fails_quickly():
+    robot, watch, navigator = _sim_navigator("apartment")
+    try:
+        start = time.perf_counter()
+        result = navigator.navigate_to(_in_odometry(robot.simulation, -1.5, 2.5, 0.0), timeout_s=60)
+        assert not result.success and result.reason == "goal outside map"
+        assert result.time_s < 1.0 and time.perf_counter() - start < 5.0
+        result = navigator.navigate_to(_in_odometry(robot.simulation, 3.0, 0.0, 0.0), timeout_s=60)  # in the wall
+        assert not result.success and result.reason == "goal in collision" and result.time_s < 1.0
+    finally:
+        robot.disconnect()
+
+
+CROSSING_WORLD = """
+name: crossing
+wall_height_m: 2.5
+rooms:
+  - {name: hall, min: [0, 0], max: [8, 8]}
+robot:
+  start: {xy: [1.0, 4.0], yaw_deg: 0}
+people:
+  - {waypoints: [[4.0, 0.8], [4.0, 7.2]], speed_mps: 0.4}
+"""
+
+
+def test_avoids_a_person_walking_across_the_way(tmp_path):
+    world = tmp_path / "crossing.yaml"
+    world.write_text(CROSSING_WORLD)
+    robot, watch, navigator = _sim_navigator(world)
+    sim = robot.simulation
+    try:
+        result = navigator.navigate_to(_in_odometry(sim, 7.0, 4.0, 0.0), timeout_s=90)
+        truth = sim.true_pose()
+        assert result.success, result
+        assert math.hypot(truth.x - 7.0, truth.y - 4.0) <= 0.06
+        assert watch.contacts == set(), watch.contacts
+        assert result.replans >= 1
+    finally:
+        robot.disconnect()

@@ -34,20 +34,22 @@ def floor_grid(world: World, resolution_m: float = 0.08) -> tuple[np.ndarray, np
 def reachable_floor(
     world: World, radius_m: float | None = None, resolution_m: float = 0.08, robot_radius_m: float = 0.28
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Open floor within ``radius_m`` of the start that the robot's centre can get close to.
+    """Open floor within ``radius_m`` of the start, in the rooms the robot can drive into.
 
-    A cell counts when it is connected to the start through space wide enough for the robot, or lies
-    within the camera's reach (1.8 m) of such space: floor under a low gap or behind a chair still
-    counts, floor in a room behind a door narrower than the robot does not.
+    A room counts when space wide enough for the robot's footprint connects it to the start (a room
+    behind a door narrower than the robot does not).
     """
     floor, centers = floor_grid(world, resolution_m)
     clearance = ndimage.distance_transform_edt(floor) * resolution_m
-    drivable = clearance >= robot_radius_m
-    labels, _ = ndimage.label(drivable)
+    labels, _ = ndimage.label(clearance >= robot_radius_m)
     start = np.floor((np.asarray(world.robot.xy) - world.bounds()[0]) / resolution_m).astype(int)[::-1]
     region = labels == labels[start[0], start[1]]
-    near_region = ndimage.distance_transform_edt(~region) * resolution_m <= 1.8
-    mask = floor & near_region
+    xs, ys = centers[..., 0], centers[..., 1]
+    mask = np.zeros_like(floor)
+    for room in world.rooms:
+        inside = (xs >= room.min[0]) & (xs <= room.max[0]) & (ys >= room.min[1]) & (ys <= room.max[1])
+        if (inside & region).any():
+            mask |= inside & floor
     if radius_m is not None:
         mask &= np.linalg.norm(centers - np.asarray(world.robot.xy), axis=-1) <= radius_m
     return mask, centers

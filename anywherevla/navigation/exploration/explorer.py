@@ -111,16 +111,19 @@ class Explorer:
         if c.initial_turn:
             self._turn_in_place(found)
         retries = c.retries_of_transient_failures
+        interrupted: dict[tuple, int] = {}
         while elapsed() < timeout:
             target = found()
             if target is not None:
                 return self._finish(result, True, "target found", elapsed(), target)
+            goal_config = frontier
             selection = self._select(center, frontier)
             goal = selection.goal
             if goal is None:
+                goal_config = self._relaxed(frontier)
                 # Algorithm 2 drops frontiers under eta_c cells, such as the strip across a closed-off
                 # door: before calling the area explored, look for any reachable unknown space left.
-                selection = self._select(center, self._relaxed(frontier))
+                selection = self._select(center, goal_config)
                 goal = selection.goal
                 if goal is not None:
                     logger.info("exploration: only small frontiers remain; going to one")
@@ -144,14 +147,14 @@ class Explorer:
             )
             state = {"next_eval": clock.now() + c.reevaluate_period_s, "reason": None}
 
-            def should_stop(run, goal_xy=goal_xy, state=state):
+            def should_stop(run, goal_xy=goal_xy, state=state, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
                 if run.now() - run.t0 > c.goal_timeout_s:
                     return "no progress"
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
-                    return self._reevaluate(run, goal_xy, center, frontier)
+                    return self._reevaluate(run, goal_xy, center, goal_config)
                 return None
 
             nav = self.navigator.navigate_to(
@@ -164,9 +167,12 @@ class Explorer:
                 continue
             if nav.success:
                 result.goals_reached += 1
-                self._blacklist_if_still_frontier(goal_xy, center, frontier)
+                self._blacklist_if_still_frontier(goal_xy, center, goal_config)
             elif nav.reason in ("frontier gone", "better frontier"):
-                pass
+                key = tuple(np.round(goal_xy, 1))
+                interrupted[key] = interrupted.get(key, 0) + 1
+                if interrupted[key] >= 3:  # the same goal keeps coming back without being reached
+                    self._ban(goal_xy, "no progress")
             else:
                 result.goals_failed += 1
                 self._ban(goal_xy, nav.reason)

@@ -429,8 +429,7 @@ class SimulatedDetector:
         return self._truth_for(instances)
 
     def _current_seq(self) -> int:
-        # CameraFrame.seq of the last nav frame; HermesBotSimulation keeps it in _nav_seq (no public accessor yet).
-        return int(self.simulation._nav_seq)
+        return int(self.simulation.nav_seq)  # CameraFrame.seq of the last nav frame
 
     def _truth_for(self, instances: np.ndarray) -> _FrameTruth:
         seq = self._current_seq()

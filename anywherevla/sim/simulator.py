@@ -308,6 +308,11 @@ class HermesBotSimulation:
         self._nav_seq += 1
         return CameraFrame(rgb, depth, nav_camera_intrinsics(), self.camera_to_base("nav"), self.time_s, self._nav_seq)
 
+    @property
+    def nav_seq(self) -> int:
+        """Sequence number of the last navigation frame (its ``CameraFrame.seq``)."""
+        return self._nav_seq
+
     def render(self, camera: str) -> np.ndarray:
         return self.renderer.rgb(self.data, camera)
 

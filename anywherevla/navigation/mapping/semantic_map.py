@@ -68,6 +68,8 @@ class SemanticMapConfig:
     # Points are grouped on this grid, with their counts as DBSCAN sample weights, before clustering:
     # identical to clustering every point up to this quantisation, and fast on dense stacks of points.
     clustering_grid_m: float = 0.02
+    # Points this close to the robot's centre are its own deck, arm or place box, not the world
+    self_filter_radius_m: float = 0.40
     # An object needs points from this many frames (a single false detection never becomes an object)
     min_views: int = 3
     # An object closer than this to an object of another class seen this many times more often is the
@@ -240,6 +242,11 @@ class SemanticMap:
                 self.stats["detections_dropped_too_few_points"] += 1
                 continue
             world = transform(points, frame.lidar_to_world)
+            base_xy = (frame.lidar_to_world @ np.linalg.inv(frame.scan.lidar_to_base))[:2, 3]
+            world = world[np.linalg.norm(world[:, :2] - base_xy, axis=1) > self.config.self_filter_radius_m]
+            if len(world) < self.config.min_points_per_detection:  # the robot's own body (its blue box)
+                self.stats["detections_dropped_on_robot"] += 1
+                continue
             yaw = viewing_yaw(world, frame.lidar_to_camera, frame.lidar_to_world)
             self._store(class_name).add(world, yaw, float(detection.score), frame.scan.stamp_s, self._frames)
             self.stats["detections_used"] += 1

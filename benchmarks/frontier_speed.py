@@ -17,10 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def stats(samples) -> dict:
-    ms = np.asarray(samples) * 1000
-    return {"median_ms": round(float(np.median(ms)), 2), "p95_ms": round(float(np.percentile(ms, 95)), 2), "n": len(ms)}
+from anywherevla.eval.timing import latency_stats  # noqa: E402
 
 
 def main() -> None:
@@ -52,8 +49,11 @@ def main() -> None:
         t = time.perf_counter()
         selection = select_frontier_goal(grid, robot, robot, config)
         samples.append(time.perf_counter() - t)
-    results["frontier_selection_no_path_check"] = {**stats(samples), "candidates": len(selection.candidates),
-                                                   "target_ms": 20}
+    results["frontier_selection_no_path_check"] = {
+        **latency_stats(samples),
+        "candidates": len(selection.candidates),
+        "target_ms": 20,
+    }
     samples = []
     for _ in range(args.repeats):
         t = time.perf_counter()
@@ -61,8 +61,11 @@ def main() -> None:
         field = planner.distance_field(costmap, robot)
         selection = select_frontier_goal(grid, robot, robot, config, path_check=field.reachable)
         samples.append(time.perf_counter() - t)
-    results["frontier_selection_with_path_checks"] = {**stats(samples), "candidates": len(selection.candidates),
-                                                      "target_ms": 60}
+    results["frontier_selection_with_path_checks"] = {
+        **latency_stats(samples),
+        "candidates": len(selection.candidates),
+        "target_ms": 60,
+    }
     print(f"{'benchmark':<40}{'median ms':>10}{'p95 ms':>10}{'candidates':>11}{'target ms':>10}")
     for name, r in results.items():
         print(f"{name:<40}{r['median_ms']:>10}{r['p95_ms']:>10}{r['candidates']:>11}{r['target_ms']:>10}")

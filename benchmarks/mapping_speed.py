@@ -21,10 +21,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
-
-def stats(samples_s) -> dict:
-    ms = np.asarray(samples_s) * 1000.0
-    return {"median_ms": round(float(np.median(ms)), 2), "p95_ms": round(float(np.percentile(ms, 95)), 2), "n": len(ms)}
+from anywherevla.eval.timing import latency_stats  # noqa: E402
 
 
 def main() -> None:
@@ -83,7 +80,7 @@ def main() -> None:
         semantic.update(frame)
         samples.append(time.perf_counter() - t)
     results["semantic_frame_update"] = {
-        **stats(samples),
+        **latency_stats(samples),
         "scan_points": len(scan),
         "detections": len(detections),
         "target_ms": 10,
@@ -106,7 +103,11 @@ def main() -> None:
         t = time.perf_counter()
         found = semantic_25k.aggregate()
         samples.append(time.perf_counter() - t)
-    results["aggregation_25k_points_one_class"] = {**stats(samples), "objects_found": len(found), "target_ms": 50}
+    results["aggregation_25k_points_one_class"] = {
+        **latency_stats(samples),
+        "objects_found": len(found),
+        "target_ms": 50,
+    }
 
     grids = NavigationGrids()
     lidar_to_world = sim.true_pose().as_matrix() @ scan.lidar_to_base
@@ -116,14 +117,14 @@ def main() -> None:
         t = time.perf_counter()
         grids.update_scan(scan, lidar_to_world)
         samples.append(time.perf_counter() - t)
-    results["grid_update_per_scan"] = {**stats(samples), "target_ms": 5}
+    results["grid_update_per_scan"] = {**latency_stats(samples), "target_ms": 5}
     samples = []
     camera_to_world = sim.true_pose().as_matrix() @ camera.camera_to_base
     for _ in range(args.repeats):
         t = time.perf_counter()
         grids.update_camera(camera_to_world)
         samples.append(time.perf_counter() - t)
-    results["coverage_update_per_camera_frame"] = stats(samples)
+    results["coverage_update_per_camera_frame"] = latency_stats(samples)
     sim.close()
 
     print(f"{'benchmark':<36}{'median ms':>10}{'p95 ms':>10}{'target ms':>11}")

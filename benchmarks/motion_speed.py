@@ -25,13 +25,10 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+from anywherevla.eval.timing import latency_stats  # noqa: E402
+
 # The mapping grids' extent beyond what the robot has seen: clearing range + growth margin (grids.py).
 GRID_PADDING_M = 12.0 + 4.0
-
-
-def stats(samples_s) -> dict:
-    ms = np.asarray(samples_s) * 1000.0
-    return {"median_ms": round(float(np.median(ms)), 3), "p95_ms": round(float(np.percentile(ms, 95)), 3), "n": len(ms)}
 
 
 def timed(fn, repeats: int) -> tuple[list[float], object]:
@@ -92,7 +89,7 @@ def main() -> None:
 
     samples, costmap = timed(lambda: Costmap.from_snapshot(snap, include_xy=world.robot.xy), args.repeats)
     results["costmap_build"] = {
-        **stats(samples),
+        **latency_stats(samples),
         "grid_cells": int(snap.occupancy.size),
         "costmap_cells": int(costmap.cost.size),
     }
@@ -110,23 +107,23 @@ def main() -> None:
     if not plan.ok:
         raise SystemExit(f"benchmark set-up: no plan across the map ({plan.reason})")
     results["global_plan_across_map"] = {
-        **stats(samples),
+        **latency_stats(samples),
         "target_ms": 30,
         "path_length_m": round(plan.length_m, 2),
         "straight_line_m": round(float(np.linalg.norm(goal - start)), 2),
     }
     samples, _ = timed(lambda: planner.plan(costmap, start, goal), args.repeats)
-    results["global_plan_same_costmap"] = stats(samples)
+    results["global_plan_same_costmap"] = latency_stats(samples)
 
     def cold_field():
         return GlobalPlanner().distance_field(costmap, start)
 
     samples, field = timed(cold_field, args.repeats)
-    results["distance_field_from_start"] = stats(samples)
+    results["distance_field_from_start"] = latency_stats(samples)
     rng = np.random.default_rng(0)
     candidates = xy[rng.choice(len(xy), size=15, replace=False)]
     samples, lengths = timed(lambda: field.path_lengths_m(candidates), args.repeats)
-    results["path_lengths_15_candidates"] = {**stats(samples), "reachable": int(np.isfinite(lengths).sum())}
+    results["path_lengths_15_candidates"] = {**latency_stats(samples), "reachable": int(np.isfinite(lengths).sum())}
 
     follower = RegulatedPurePursuit()
     path = plan.path
@@ -141,7 +138,7 @@ def main() -> None:
             t = time.perf_counter()
             follower.step(pose, path, costmap)
             samples.append(time.perf_counter() - t)
-    results["follower_step"] = {**stats(samples), "target_ms": 1, "path_points": len(path)}
+    results["follower_step"] = {**latency_stats(samples), "target_ms": 1, "path_points": len(path)}
 
     print(
         f"world {world.name}: {snap.shape[1]} x {snap.shape[0]} grid, costmap {costmap.shape[1]} x {costmap.shape[0]}"

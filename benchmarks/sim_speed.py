@@ -19,12 +19,8 @@ os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "TBB_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
-import numpy as np  # noqa: E402
 
-
-def stats(samples_s: list[float]) -> dict:
-    ms = np.asarray(samples_s) * 1000.0
-    return {"median_ms": round(float(np.median(ms)), 2), "p95_ms": round(float(np.percentile(ms, 95)), 2), "n": len(ms)}
+from anywherevla.eval.timing import latency_stats  # noqa: E402
 
 
 def main() -> None:
@@ -49,7 +45,7 @@ def main() -> None:
         t = time.perf_counter()
         scan = sim.scan()
         samples.append(time.perf_counter() - t)
-    results["lidar_scan"] = {**stats(samples), "points": len(scan), "target_ms": 10}
+    results["lidar_scan"] = {**latency_stats(samples), "points": len(scan), "target_ms": 10}
 
     for camera in ("wrist", "base", "third_person", "nav"):
         samples = []
@@ -57,14 +53,14 @@ def main() -> None:
             t = time.perf_counter()
             sim.render(camera)
             samples.append(time.perf_counter() - t)
-        results[f"rgb_640x480_{camera}"] = {**stats(samples), "target_ms": 40}
+        results[f"rgb_640x480_{camera}"] = {**latency_stats(samples), "target_ms": 40}
 
     samples = []
     for _ in range(args.repeats):
         t = time.perf_counter()
         sim.nav_frame()
         samples.append(time.perf_counter() - t)
-    results["nav_rgbd_frame"] = stats(samples)
+    results["nav_rgbd_frame"] = latency_stats(samples)
 
     samples = []
     for k in range(max(5, args.repeats // 3)):
@@ -77,14 +73,14 @@ def main() -> None:
             if step % 5 == 4:
                 sim.nav_frame()
         samples.append(time.perf_counter() - t)
-    results["sim_second_driving_10_scans_2_nav_frames"] = {**stats(samples), "target_ms": 500}
+    results["sim_second_driving_10_scans_2_nav_frames"] = {**latency_stats(samples), "target_ms": 500}
 
     samples = []
     for _ in range(args.repeats):
         t = time.perf_counter()
         sim.step(1.0)
         samples.append(time.perf_counter() - t)
-    results["sim_second_physics_only"] = stats(samples)
+    results["sim_second_physics_only"] = latency_stats(samples)
     sim.close()
 
     print(f"{'benchmark':<44}{'median ms':>10}{'p95 ms':>10}{'target ms':>11}")

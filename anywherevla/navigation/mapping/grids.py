@@ -79,19 +79,11 @@ class GridConfig:
             raise ValueError("GridConfig: obstacle_max_height_m must exceed obstacle_min_height_m")
 
 
-@dataclass(frozen=True)
-class GridSnapshot:
-    """The grids as arrays (rows = y, cols = x), with their origin and resolution."""
+class GridGeometry:
+    """Cell maths of a grid with ``origin_xy`` (the corner of cell (0, 0)) and ``resolution_m``."""
 
-    occupancy: np.ndarray  # int8: -1 unknown, 0 free, 100 occupied
-    probability: np.ndarray  # float32 occupancy probability (0.5 where unknown)
-    camera_seen: np.ndarray  # bool: the navigation camera has seen the cell
     origin_xy: tuple[float, float]
     resolution_m: float
-
-    @property
-    def shape(self) -> tuple[int, int]:
-        return self.occupancy.shape
 
     def world_to_cell(self, xy) -> np.ndarray:
         """(..., 2) x, y in metres -> (..., 2) integer row, col (may lie outside the arrays)."""
@@ -106,6 +98,21 @@ class GridSnapshot:
         x = self.origin_xy[0] + (rc[..., 1] + 0.5) * self.resolution_m
         y = self.origin_xy[1] + (rc[..., 0] + 0.5) * self.resolution_m
         return np.stack([x, y], axis=-1)
+
+
+@dataclass(frozen=True)
+class GridSnapshot(GridGeometry):
+    """The grids as arrays (rows = y, cols = x), with their origin and resolution."""
+
+    occupancy: np.ndarray  # int8: -1 unknown, 0 free, 100 occupied
+    probability: np.ndarray  # float32 occupancy probability (0.5 where unknown)
+    camera_seen: np.ndarray  # bool: the navigation camera has seen the cell
+    origin_xy: tuple[float, float]
+    resolution_m: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupancy.shape
 
     def coverage_state(self) -> np.ndarray:
         """The camera-coverage grid for the explorer: unknown where unseen, else the occupancy state."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from anywherevla.navigation.mapping.grids import OCCUPIED, UNKNOWN, GridSnapshot
+from anywherevla.navigation.mapping.grids import OCCUPIED, UNKNOWN, GridGeometry, GridSnapshot
 
 
 @dataclass
@@ -59,7 +59,7 @@ class CostmapConfig:
             raise ValueError(f"CostmapConfig.unknown_cost must be in [0, 1), got {self.unknown_cost!r}")
 
 
-class Costmap:
+class Costmap(GridGeometry):
     """An inflated occupancy grid on the snapshot's lattice (rows = y, cols = x), cropped.
 
     Arrays, all (H, W):
@@ -142,20 +142,6 @@ class Costmap:
     @property
     def shape(self) -> tuple[int, int]:
         return self.cost.shape
-
-    def world_to_cell(self, xy) -> np.ndarray:
-        """(..., 2) x, y in metres -> (..., 2) integer row, col (may lie outside the arrays)."""
-        xy = np.asarray(xy, dtype=np.float64)
-        col = np.floor((xy[..., 0] - self.origin_xy[0]) / self.resolution_m).astype(np.int64)
-        row = np.floor((xy[..., 1] - self.origin_xy[1]) / self.resolution_m).astype(np.int64)
-        return np.stack([row, col], axis=-1)
-
-    def cell_to_world(self, rc) -> np.ndarray:
-        """(..., 2) row, col -> (..., 2) x, y of the cell centres."""
-        rc = np.asarray(rc, dtype=np.float64)
-        x = self.origin_xy[0] + (rc[..., 1] + 0.5) * self.resolution_m
-        y = self.origin_xy[1] + (rc[..., 0] + 0.5) * self.resolution_m
-        return np.stack([x, y], axis=-1)
 
     def contains_cell(self, rc) -> np.ndarray:
         """(..., 2) row, col -> (...,) bool: inside the arrays."""

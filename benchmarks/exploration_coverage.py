@@ -18,7 +18,7 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_source: str) -> dict:
+def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_source: str, overrides: dict) -> dict:
     from anywherevla.navigation.exploration.explorer import Explorer, ExplorerConfig
     from anywherevla.navigation.localization import make_pose_source
     from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
@@ -39,7 +39,7 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
         sorted(OBJECT_CLASSES),
         MapperConfig(camera_period_s=0.2),
     )
-    explorer = Explorer(robot, mapper, Navigator(robot, mapper), ExplorerConfig(max_time_s=max_time_s))
+    explorer = Explorer(robot, mapper, Navigator(robot, mapper), ExplorerConfig(max_time_s=max_time_s, **overrides))
     wall = time.perf_counter()
     result = explorer.explore(target_class=None, radius_m=radius_m)
     wall = time.perf_counter() - wall
@@ -65,11 +65,19 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--max-time", type=float, default=300.0, help="simulated seconds per run")
     parser.add_argument("--pose-source", default="sim_truth")
+    parser.add_argument(
+        "--explorer",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="ExplorerConfig overrides, e.g. goal_timeout_s=30",
+    )
     parser.add_argument("--out", default=None)
     args = parser.parse_args()
+    overrides = {k: float(v) for k, v in (item.split("=", 1) for item in args.explorer)}
     rows = []
     for seed in args.seeds:
-        row = run_one(args.world, seed, args.radius, args.max_time, args.pose_source)
+        row = run_one(args.world, seed, args.radius, args.max_time, args.pose_source, overrides)
         rows.append(row)
         print(
             json.dumps(

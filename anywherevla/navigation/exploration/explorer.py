@@ -36,7 +36,7 @@ class ExplorerConfig:
     reevaluate_period_s: float = 4.0  # T_u
     target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
     blacklist_radius_m: float = 0.5
-    goal_timeout_s: float = 60.0  # a single frontier goal gets this long
+    goal_timeout_s: float = 30.0  # a single frontier goal gets this long
     switch_ratio: float = 0.6  # a new goal replaces the current one when nearer than this fraction
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around

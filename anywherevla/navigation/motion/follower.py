@@ -59,6 +59,10 @@ class FollowerConfig:
     approach_slowdown_distance_m: float = 0.6
     # Turn in place when the carrot is farther off the heading than this.
     rotate_to_heading_min_angle_rad: float = 0.785
+    # Tight spots (the arc to the carrot clips the lethal zone): a close carrot, slow, heading first
+    tight_lookahead_m: float = 0.15
+    tight_speed_mps: float = 0.08
+    tight_heading_tolerance_rad: float = 0.25
     # In-place turns: w = gain * heading error, at least min_rotation_speed_radps, at most the limit.
     rotation_gain_per_s: float = 1.5
     min_rotation_speed_radps: float = 0.15
@@ -169,8 +173,32 @@ class RegulatedPurePursuit:
             w = math.copysign(c.max_angular_speed_radps, w)
         status = FollowStatus.REVERSING if reverse else FollowStatus.FOLLOWING
         if costmap is not None and self._arc_collides(pose, speed, w, costmap):
-            return self._command(0.0, 0.0, FollowStatus.BLOCKED)
+            return self._tight_spot(pose, xy, path, nearest, costmap, status)
         return self._command(speed, w, status)
+
+    def _tight_spot(self, pose: Pose2D, xy, path, nearest: int, costmap: Costmap, status):
+        """The arc to the carrot clips the lethal zone (a door, a corridor): steer slowly for a carrot close
+        ahead; failing that, turn in place toward it (a round robot turning cannot hit anything)."""
+        c = self.config
+        ahead = path[nearest : int(np.searchsorted(self._arc, self._arc[nearest] + c.max_lookahead_m)) + 1]
+        if costmap.is_lethal(ahead).any() and not costmap.is_lethal(xy):
+            return self._command(0.0, 0.0, FollowStatus.BLOCKED)  # the path itself is blocked: replan
+        carrot = self._carrot(xy, path, nearest, c.tight_lookahead_m)
+        dx, dy = carrot - xy
+        cos_y, sin_y = math.cos(pose.yaw), math.sin(pose.yaw)
+        local_x, local_y = cos_y * dx + sin_y * dy, -sin_y * dx + cos_y * dy
+        heading_error = math.atan2(local_y, local_x)
+        if abs(heading_error) < c.tight_heading_tolerance_rad:
+            speed = c.tight_speed_mps
+            w = float(
+                np.clip(
+                    speed * self._curvature(local_x, local_y), -c.max_angular_speed_radps, c.max_angular_speed_radps
+                )
+            )
+            if not self._arc_collides(pose, speed, w, costmap):
+                return self._command(speed, w, status)
+            return self._command(0.0, 0.0, FollowStatus.BLOCKED)
+        return self._command(0.0, self._turn_rate(heading_error), FollowStatus.ROTATING)
 
     # ----- pieces of the step -----------------------------------------------------------------------
     def _use_path(self, path) -> np.ndarray:

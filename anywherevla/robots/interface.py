@@ -15,6 +15,11 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 
+def angle_wrap(angle):
+    """Angle(s) in radians wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
 @dataclass(frozen=True)
 class Pose2D:
     """A planar pose: metres and radians, counter-clockwise yaw, in the robot's odometry frame."""

@@ -4,8 +4,6 @@ model's current geometry) and RGB-D / instance cameras rendered by MuJoCo.
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 import open3d as o3d
@@ -185,7 +183,3 @@ def noisy_depth(
 def mujoco_camera_to_optical(rot: np.ndarray) -> np.ndarray:
     """MuJoCo camera axes (x right, y up, looking along -z) -> OpenCV optical axes (y down, z forward)."""
     return rot @ np.diag([1.0, -1.0, -1.0])
-
-
-def angle_wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi

@@ -12,13 +12,12 @@ import mujoco
 import numpy as np
 
 from anywherevla.robots.hermesbot_description import ARM_JOINTS, HermesBotGeometry
-from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
+from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, angle_wrap
 from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, build_mjcf, nav_camera_intrinsics
 from anywherevla.sim.params import SimulationParams
 from anywherevla.sim.sensors import (
     CameraRenderer,
     LidarSimulator,
-    angle_wrap,
     mujoco_camera_to_optical,
     noisy_depth,
 )

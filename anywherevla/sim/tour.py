@@ -20,6 +20,8 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from anywherevla.robots.interface import angle_wrap
+from anywherevla.sim.ground_truth import floor_grid
 from anywherevla.sim.world import ROBOT_RADIUS_M, WALL_THICKNESS_M, World
 
 GRID_RESOLUTION_M = 0.1
@@ -43,23 +45,8 @@ class TourResult:
 
 def free_space_grid(world: World, resolution_m: float = GRID_RESOLUTION_M) -> tuple[np.ndarray, np.ndarray]:
     """Cells (row = y, col = x) where the robot's centre keeps ``CLEARANCE_M`` from every obstacle."""
-    lo, hi = world.bounds()
-    shape = np.ceil((hi - lo) / resolution_m).astype(int)[::-1]
-    ys, xs = (np.indices(shape) + 0.5) * resolution_m
-    xs, ys = xs + lo[0], ys + lo[1]
-    inside = np.zeros(shape, bool)
-    for room in world.rooms:
-        inside |= (xs >= room.min[0]) & (xs <= room.max[0]) & (ys >= room.min[1]) & (ys <= room.max[1])
-    blocked = ~inside
-    for wall in world.walls():
-        c, h = wall.box()
-        blocked |= (np.abs(xs - c[0]) <= h[0]) & (np.abs(ys - c[1]) <= h[1])
-    for f in world.furniture:
-        yaw = math.radians(f.yaw_deg)
-        lx = (xs - f.center[0]) * math.cos(yaw) + (ys - f.center[1]) * math.sin(yaw)
-        ly = -(xs - f.center[0]) * math.sin(yaw) + (ys - f.center[1]) * math.cos(yaw)
-        blocked |= (np.abs(lx) <= f.size_m[0] / 2) & (np.abs(ly) <= f.size_m[1] / 2)
-    clearance = ndimage.distance_transform_edt(~blocked) * resolution_m
+    floor, _ = floor_grid(world, resolution_m)
+    clearance = ndimage.distance_transform_edt(floor) * resolution_m
     return clearance >= CLEARANCE_M, clearance
 
 
@@ -227,7 +214,7 @@ def follow_path(robot, sim, path, record, max_sim_time_s, lookahead_m=0.5, v_max
         far = np.nonzero(np.linalg.norm(ahead - xy, axis=1) >= lookahead_m)[0]
         target = ahead[far[0]] if len(far) else goal
         heading = math.atan2(target[1] - xy[1], target[0] - xy[0])
-        err = (heading - pose.yaw + math.pi) % (2 * math.pi) - math.pi
+        err = angle_wrap(heading - pose.yaw)
         v = v_max * max(0.0, math.cos(err)) if abs(err) < 1.0 else 0.0
         robot.send_base_velocity(v, float(np.clip(2.0 * err, -w_max, w_max)))
         robot.clock.sleep(0.05)
@@ -247,7 +234,7 @@ def look_around(robot, sim, record, w=0.8):
         robot.clock.sleep(0.05)
         record()
         yaw = sim.true_pose().yaw
-        turned += abs((yaw - last + math.pi) % (2 * math.pi) - math.pi)
+        turned += abs(angle_wrap(yaw - last))
         last = yaw
     robot.stop_base()
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anywherevla.perception.camera import backproject
 from anywherevla.robots.interface import LidarScan
 
 UNKNOWN, FREE, OCCUPIED = -1, 0, 100
@@ -284,15 +285,9 @@ class NavigationGrids:
         if depth_m is None or np.shape(camera_to_world) != (4, 4) or not np.all(np.isfinite(camera_to_world)):
             self.stats["depth_frames_dropped"] += 1
             return
-        step = c.depth_pixel_stride
-        z = np.asarray(depth_m, dtype=np.float64)[::step, ::step]
-        vs, us = np.mgrid[0 : depth_m.shape[0] : step, 0 : depth_m.shape[1] : step]
-        valid = np.isfinite(z) & (z > 0.1) & (z <= c.depth_max_range_m)
-        if not valid.any():
+        cam, _ = backproject(depth_m, intrinsics, c.depth_pixel_stride, min_m=0.1, max_m=c.depth_max_range_m)
+        if not len(cam):
             return
-        z, u, v = z[valid], us[valid] + 0.5, vs[valid] + 0.5
-        K = intrinsics
-        cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
         world = cam @ camera_to_world[:3, :3].T + camera_to_world[:3, 3]
         height = world[:, 2]
         obstacle = (height >= c.depth_obstacle_min_height_m) & (height <= c.obstacle_max_height_m)

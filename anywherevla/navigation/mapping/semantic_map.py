@@ -26,6 +26,7 @@ from sklearn.cluster import DBSCAN
 
 from anywherevla.navigation.mapping.confidence import ConfidenceConfig, angular_coverage, confidence
 from anywherevla.navigation.mapping.densify import densify_rings, voxel_centroids, voxel_keys
+from anywherevla.perception.camera import backproject
 from anywherevla.perception.detection import Detection
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
 
@@ -229,6 +230,9 @@ class SemanticMap:
         )
         voxels, _ = voxel_centroids(dense, self.config.voxel_size_m)
         uv, depth = project(voxels, frame.lidar_to_camera, frame.intrinsics)
+        camera_to_lidar = np.linalg.inv(frame.lidar_to_camera)
+        camera_xyz = (frame.lidar_to_world @ camera_to_lidar)[:3, 3]
+        base_xy = (frame.lidar_to_world @ np.linalg.inv(frame.scan.lidar_to_base))[:2, 3]
         used = 0
         for detection in frame.detections:
             class_name = self._valid_detection(detection, frame.image_size)
@@ -237,17 +241,16 @@ class SemanticMap:
             selected = self.select_object_points(uv, depth, detection.box_xyxy, frame.intrinsics[0, 0])
             points = voxels[selected]
             if self.config.use_depth_camera and frame.depth_m is not None:
-                points = np.concatenate([points, self.depth_points(frame, detection.box_xyxy)])
+                points = np.concatenate([points, self.depth_points(frame, detection.box_xyxy, camera_to_lidar)])
             if len(points) < self.config.min_points_per_detection:
                 self.stats["detections_dropped_too_few_points"] += 1
                 continue
             world = transform(points, frame.lidar_to_world)
-            base_xy = (frame.lidar_to_world @ np.linalg.inv(frame.scan.lidar_to_base))[:2, 3]
             world = world[np.linalg.norm(world[:, :2] - base_xy, axis=1) > self.config.self_filter_radius_m]
             if len(world) < self.config.min_points_per_detection:  # the robot's own body (its blue box)
                 self.stats["detections_dropped_on_robot"] += 1
                 continue
-            yaw = viewing_yaw(world, frame.lidar_to_camera, frame.lidar_to_world)
+            yaw = viewing_yaw(world, camera_xyz)
             self._store(class_name).add(world, yaw, float(detection.score), frame.scan.stamp_s, self._frames)
             self.stats["detections_used"] += 1
             self._dirty = True
@@ -269,33 +272,32 @@ class SemanticMap:
         )
         return points[inside], ring[inside], azimuth[inside]
 
-    def depth_points(self, frame: SemanticFrame, box_xyxy) -> np.ndarray:
+    def depth_points(self, frame: SemanticFrame, box_xyxy, camera_to_lidar: np.ndarray) -> np.ndarray:
         """The depth camera's points inside the box that pass the depth gate, voxelised, in the LiDAR frame."""
         c = self.config
-        h, w = frame.depth_m.shape
-        x0, y0, x1, y1 = (int(np.clip(v, 0, lim)) for v, lim in zip(box_xyxy, (w, h, w, h), strict=True))
-        step = c.depth_pixel_stride
-        patch = frame.depth_m[y0:y1:step, x0:x1:step].astype(np.float64)
-        if patch.size == 0:
+        cam, _ = backproject(
+            frame.depth_m,
+            frame.intrinsics,
+            c.depth_pixel_stride,
+            box_xyxy,
+            c.min_camera_depth_m,
+            c.depth_camera_max_range_m,
+        )
+        if len(cam) < c.min_points_per_detection:
             return np.zeros((0, 3))
-        vs, us = np.mgrid[y0:y1:step, x0:x1:step]
-        valid = (patch > c.min_camera_depth_m) & (patch <= c.depth_camera_max_range_m) & np.isfinite(patch)
-        if valid.sum() < c.min_points_per_detection:
-            return np.zeros((0, 3))
-        z = patch[valid]
+        z = cam[:, 2]
         z_min = np.percentile(z, 5)  # robust to the odd noisy pixel
-        gate = c.depth_gate_m
-        if c.depth_gate_width_factor is not None:
-            gate = min(
-                gate, max(c.voxel_size_m, c.depth_gate_width_factor * (x1 - x0) * z_min / frame.intrinsics[0, 0])
-            )
-        keep = z <= z_min + gate
-        K = frame.intrinsics
-        u, v, z = us[valid][keep] + 0.5, vs[valid][keep] + 0.5, z[keep]
-        cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
-        lidar = transform(cam, np.linalg.inv(frame.lidar_to_camera))
-        centers, _ = voxel_centroids(lidar, c.depth_voxel_size_m)
+        cam = cam[z <= z_min + self.depth_gate(box_xyxy, z_min, frame.intrinsics[0, 0])]
+        centers, _ = voxel_centroids(transform(cam, camera_to_lidar), c.depth_voxel_size_m)
         return centers
+
+    def depth_gate(self, box_xyxy, z_min: float, focal_px: float) -> float:
+        """delta of the gate z <= z_min + delta: the paper's, or less for an object that looks narrower."""
+        c = self.config
+        if c.depth_gate_width_factor is None or focal_px <= 0:
+            return c.depth_gate_m
+        width_m = (box_xyxy[2] - box_xyxy[0]) * z_min / focal_px
+        return min(c.depth_gate_m, max(c.voxel_size_m, c.depth_gate_width_factor * width_m))
 
     def select_object_points(self, uv: np.ndarray, depth: np.ndarray, box_xyxy, focal_px: float = 0.0) -> np.ndarray:
         """Indices of the voxels inside the (enlarged) box that pass the depth gate z <= z_min + delta."""
@@ -313,11 +315,7 @@ class SemanticMap:
             return idx
         z = depth[idx]
         z_min = z.min()
-        gate = self.config.depth_gate_m
-        if self.config.depth_gate_width_factor is not None and focal_px > 0:
-            width_m = (x1 - x0) * z_min / focal_px
-            gate = min(gate, max(self.config.voxel_size_m, self.config.depth_gate_width_factor * width_m))
-        return idx[z <= z_min + gate]
+        return idx[z <= z_min + self.depth_gate(box_xyxy, z_min, focal_px)]
 
     # ----- Algorithm 1, aggregation -----------------------------------------------------------------
     def aggregate(self, now_s: float | None = None) -> list[SemanticObject]:
@@ -531,8 +529,7 @@ def project(points: np.ndarray, lidar_to_camera: np.ndarray, intrinsics: np.ndar
     return np.stack([u, v], axis=1), z
 
 
-def viewing_yaw(world_points: np.ndarray, lidar_to_camera: np.ndarray, lidar_to_world: np.ndarray) -> float:
+def viewing_yaw(world_points: np.ndarray, camera_xyz: np.ndarray) -> float:
     """Yaw (map frame) of the line of sight from the camera to the points' centroid."""
-    camera_in_world = lidar_to_world @ np.linalg.inv(lidar_to_camera)
-    d = world_points.mean(axis=0) - camera_in_world[:3, 3]
+    d = world_points.mean(axis=0) - camera_xyz
     return math.atan2(d[1], d[0]) % (2 * math.pi)

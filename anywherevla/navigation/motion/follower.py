@@ -26,7 +26,7 @@ from enum import StrEnum
 import numpy as np
 
 from anywherevla.navigation.motion.costmap import Costmap
-from anywherevla.robots.interface import Pose2D
+from anywherevla.robots.interface import Pose2D, angle_wrap
 
 
 class FollowStatus(StrEnum):
@@ -248,7 +248,7 @@ class RegulatedPurePursuit:
     def _finish(self, pose: Pose2D, goal_yaw: float | None):
         if goal_yaw is None:
             return self._command(0.0, 0.0, FollowStatus.REACHED)
-        error = _wrap(goal_yaw - pose.yaw)
+        error = angle_wrap(goal_yaw - pose.yaw)
         if abs(error) <= self.config.yaw_tolerance_rad:
             return self._command(0.0, 0.0, FollowStatus.REACHED)
         return self._command(0.0, self._turn_rate(error), FollowStatus.ROTATING)
@@ -279,10 +279,6 @@ class RegulatedPurePursuit:
     def _command(self, v: float, w: float, status: FollowStatus):
         self._last_v = v
         return float(v), float(w), status
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 __all__ = ["FollowStatus", "FollowerConfig", "RegulatedPurePursuit"]

@@ -49,7 +49,7 @@ from anywherevla.navigation.motion.planner import (
     Plan,
     PlannerConfig,
 )
-from anywherevla.robots.interface import Pose2D
+from anywherevla.robots.interface import Pose2D, angle_wrap
 
 logger = logging.getLogger(__name__)
 
@@ -210,7 +210,7 @@ def spin(run: NavigationRun) -> None:
     while turned < c.spin_angle_rad and run.now() - t0 < limit and not run.timed_out():
         run.drive(0.0, direction * c.spin_speed_radps)
         yaw = run.pose.yaw
-        turned += abs(_wrap(yaw - last))
+        turned += abs(angle_wrap(yaw - last))
         last = yaw
     run.drive_stop()
 
@@ -519,10 +519,6 @@ def _parse_goal(goal) -> tuple[np.ndarray, float | None]:
 
 def _moved(a: Pose2D, b: Pose2D, distance_m: float) -> bool:
     return math.hypot(b.x - a.x, b.y - a.y) >= distance_m
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 __all__ = [

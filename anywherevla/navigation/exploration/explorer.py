@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -90,7 +91,10 @@ class Explorer:
         center_xy=None,
         radius_m: float | None = None,
         timeout_s: float | None = None,
+        accept: Callable[[SemanticObject], bool] | None = None,
     ) -> ExplorationResult:
+        """Explore until an object of ``target_class`` is in the map above the confidence threshold (and
+        satisfies ``accept``, e.g. a relational constraint of the command), or no frontier is left."""
         c = self.config
         frontier = c.frontier if radius_m is None else _with_radius(c.frontier, radius_m)
         timeout = c.max_time_s if timeout_s is None else timeout_s
@@ -106,7 +110,14 @@ class Explorer:
         def found() -> SemanticObject | None:
             if target_class is None:
                 return None
-            return self.mapper.semantic_map.best(target_class, c.target_min_confidence)
+            if accept is None:
+                return self.mapper.semantic_map.best(target_class, c.target_min_confidence)
+            candidates = [
+                o
+                for o in self.mapper.semantic_map.objects(target_class)
+                if o.confidence >= c.target_min_confidence and accept(o)
+            ]
+            return max(candidates, key=lambda o: o.confidence, default=None)
 
         if c.initial_turn:
             self._turn_in_place(found)

@@ -8,8 +8,8 @@ objects' and the camera's true poses. Mission code sees only the ``Detector`` in
 What a real open-vocabulary detector (OWLv2, Grounding DINO) does on household objects, and this one imitates:
 
 - it finds what it is asked for by free text ("mug", "water bottle", "red apples"); the text is matched to the
-  simulator's object classes through a small synonym table (:data:`CLASS_SYNONYMS`), plurals and case folded, and
-  a colour word in the text ("green bottle") must match the object's colour;
+  simulator's object classes through the shared vocabulary (:mod:`anywherevla.task.vocabulary`), plurals and
+  case folded, and a colour word in the text ("green bottle") must match the object's colour;
 - it misses more objects the farther they are (a logit-linear curve through two named points, see
   :class:`SimulatedDetectorConfig`) and the more they are occluded (visible fraction of the projected area);
 - it never finds objects whose visible box is tiny (geometric mean of width and height below ``min_box_size_px``);
@@ -32,7 +32,6 @@ does it for you) it refuses a stale frame with a ``ValueError``.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -44,118 +43,9 @@ from anywherevla.perception.detectors import check_class_names, check_rgb_image
 from anywherevla.robots.interface import CameraFrame
 from anywherevla.sim.model import nav_camera_intrinsics
 from anywherevla.sim.simulator import HermesBotSimulation
-from anywherevla.sim.world import COLORS, OBJECT_CLASSES
+from anywherevla.task.vocabulary import CLASS_SYNONYMS, parse_class_name
 
 NAV_CAMERA = "nav"
-
-# Free-text names -> simulator object class. Every class also matches its own name. Phrases are matched on
-# normalised text (lower case, singular, articles and colour words removed), longest word suffix first, so
-# "plastic water bottle" finds "water bottle" and "big mug" finds "mug".
-CLASS_SYNONYMS: dict[str, str] = {
-    # bottle
-    "water bottle": "bottle",
-    "plastic bottle": "bottle",
-    "drink bottle": "bottle",
-    "drinking bottle": "bottle",
-    "soda bottle": "bottle",
-    "wine bottle": "bottle",
-    "beer bottle": "bottle",
-    "juice bottle": "bottle",
-    "flask": "bottle",
-    "thermos": "bottle",
-    # cup
-    "mug": "cup",
-    "coffee mug": "cup",
-    "tea mug": "cup",
-    "coffee cup": "cup",
-    "tea cup": "cup",
-    "teacup": "cup",
-    "paper cup": "cup",
-    "tumbler": "cup",
-    "beaker": "cup",
-    "glass": "cup",
-    "drinking glass": "cup",
-    "water glass": "cup",
-    # can
-    "tin": "can",
-    "tin can": "can",
-    "soda can": "can",
-    "beer can": "can",
-    "drink can": "can",
-    "coke can": "can",
-    "aluminium can": "can",
-    "aluminum can": "can",
-    # box
-    "carton": "box",
-    "cardboard box": "box",
-    "package": "box",
-    "parcel": "box",
-    "cube": "box",
-    # book
-    "notebook": "book",
-    "textbook": "book",
-    "novel": "book",
-    "paperback": "book",
-    "hardcover": "book",
-    # apple
-    "fruit": "apple",
-    # bowl
-    "dish": "bowl",
-    "salad bowl": "bowl",
-    "cereal bowl": "bowl",
-    "soup bowl": "bowl",
-}
-
-# Words dropped from a class name before matching: articles, quantifiers, and the usual prompt templates' words.
-_STOP_WORDS = frozenset({"a", "an", "the", "some", "this", "that", "these", "those", "my", "your", "one", "any"})
-_PROMPT_PREFIXES = ("a photo of", "a picture of", "an image of", "photo of", "picture of", "image of")
-_COLOR_ALIASES = {"grey": "gray", "violet": "purple", "golden": "yellow"}
-_IRREGULAR_PLURALS = {"knives": "knife", "shelves": "shelf", "leaves": "leaf", "loaves": "loaf"}
-
-
-def _singular(word: str) -> str:
-    """English plural -> singular for the nouns a household instruction uses (rules, not a dictionary)."""
-    if word in _IRREGULAR_PLURALS:
-        return _IRREGULAR_PLURALS[word]
-    if len(word) > 4 and word.endswith("ies"):
-        return word[:-3] + "y"
-    if len(word) > 3 and word.endswith(("ches", "shes", "xes", "sses", "zes", "oes")):
-        return word[:-2]
-    if len(word) > 2 and word.endswith("s") and not word.endswith(("ss", "us", "is")):
-        return word[:-1]
-    return word
-
-
-def parse_class_name(name: str) -> tuple[str | None, str | None]:
-    """Free-text name -> (simulator object class or None, required colour or None).
-
-    >>> parse_class_name("Water Bottles")
-    ('bottle', None)
-    >>> parse_class_name("a red mug")
-    ('cup', 'red')
-    >>> parse_class_name("giraffe")
-    (None, None)
-    """
-    text = " ".join(re.sub(r"[^a-z0-9]+", " ", name.lower()).split())
-    for prefix in _PROMPT_PREFIXES:
-        if text.startswith(prefix + " "):
-            text = text[len(prefix) + 1 :]
-            break
-    # "bottle of water" -> "bottle": the head noun comes before "of"
-    text = text.split(" of ", 1)[0]
-    words = [_singular(w) for w in text.split() if w not in _STOP_WORDS]
-    colors = [_COLOR_ALIASES.get(w, w) for w in words if _COLOR_ALIASES.get(w, w) in COLORS]
-    words = [w for w in words if _COLOR_ALIASES.get(w, w) not in COLORS]
-    color = colors[-1] if colors else None
-    for start in range(len(words)):
-        phrase = " ".join(words[start:])
-        # "teacup" and "tea cup" both match; "coffee-mug" was split by the normalisation above
-        for candidate in (phrase, phrase.replace(" ", "")):
-            if candidate in OBJECT_CLASSES:
-                return candidate, color
-            if candidate in CLASS_SYNONYMS:
-                return CLASS_SYNONYMS[candidate], color
-    return None, None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,250 @@
+"""The words the robot understands: object classes, colours, furniture, rooms, and how free text maps to them.
+
+One vocabulary serves the instruction parser (:mod:`anywherevla.task.parser`), the grounding
+(:mod:`anywherevla.task.grounding`) and the simulated detector (which matches its free-text queries to the
+simulator's classes with :func:`parse_class_name`). The object classes, colours and furniture types themselves
+are the simulator's (:mod:`anywherevla.sim.world`); this module only names them in everyday English.
+
+Matching is done on normalised text: lower case, punctuation removed, plurals made singular by rule.
+"""
+
+from __future__ import annotations
+
+import re
+
+from anywherevla.sim.world import COLORS, FURNITURE_TYPES, OBJECT_CLASSES
+
+# Free-text names -> simulator object class. Every class also matches its own name. Phrases are matched on
+# normalised text (lower case, singular, articles and colour words removed), longest word suffix first, so
+# "plastic water bottle" finds "water bottle" and "big mug" finds "mug".
+CLASS_SYNONYMS: dict[str, str] = {
+    # bottle
+    "water bottle": "bottle",
+    "plastic bottle": "bottle",
+    "drink bottle": "bottle",
+    "drinking bottle": "bottle",
+    "soda bottle": "bottle",
+    "wine bottle": "bottle",
+    "beer bottle": "bottle",
+    "juice bottle": "bottle",
+    "flask": "bottle",
+    "thermos": "bottle",
+    # cup
+    "mug": "cup",
+    "coffee mug": "cup",
+    "tea mug": "cup",
+    "coffee cup": "cup",
+    "tea cup": "cup",
+    "teacup": "cup",
+    "paper cup": "cup",
+    "tumbler": "cup",
+    "beaker": "cup",
+    "glass": "cup",
+    "drinking glass": "cup",
+    "water glass": "cup",
+    # can
+    "tin": "can",
+    "tin can": "can",
+    "soda can": "can",
+    "beer can": "can",
+    "drink can": "can",
+    "coke can": "can",
+    "aluminium can": "can",
+    "aluminum can": "can",
+    # box
+    "carton": "box",
+    "cardboard box": "box",
+    "package": "box",
+    "parcel": "box",
+    "cube": "box",
+    "container": "box",
+    # book
+    "notebook": "book",
+    "textbook": "book",
+    "novel": "book",
+    "paperback": "book",
+    "hardcover": "book",
+    # apple
+    "fruit": "apple",
+    # bowl
+    "dish": "bowl",
+    "salad bowl": "bowl",
+    "cereal bowl": "bowl",
+    "soup bowl": "bowl",
+}
+
+# Free-text names -> furniture type (sim.world.FURNITURE_TYPES). Every type also matches its own name.
+FURNITURE_SYNONYMS: dict[str, str] = {
+    "dining table": "table",
+    "coffee table": "table",
+    "side table": "table",
+    "bedside table": "table",
+    "end table": "table",
+    "workbench": "table",
+    "work bench": "table",
+    "writing desk": "desk",
+    "office desk": "desk",
+    "computer desk": "desk",
+    "worktop": "counter",
+    "countertop": "counter",
+    "kitchen island": "counter",
+    "bookshelf": "shelf",
+    "book shelf": "shelf",
+    "bookcase": "shelf",
+    "shelving": "shelf",
+    "rack": "shelf",
+    "cupboard": "cabinet",
+    "dresser": "cabinet",
+    "sideboard": "cabinet",
+    "drawer": "cabinet",
+    "chest of drawer": "cabinet",
+    "nightstand": "cabinet",
+    "night stand": "cabinet",
+    "tv stand": "cabinet",
+    "stool": "chair",
+    "armchair": "chair",
+    "arm chair": "chair",
+    "seat": "chair",
+    "couch": "sofa",
+    "settee": "sofa",
+    "futon": "sofa",
+}
+
+# Free-text names -> room name as world files spell them (words joined by "_"). A room reference is matched
+# to the rooms of a layout by :func:`room_matches`, so "office" finds "office_a" and "corridor" finds
+# "corridor_north"; the rooms listed here are the usual ones, and a world's own room names are added at
+# parse time (:func:`anywherevla.task.parser.parse_instruction`'s ``room_names``).
+ROOM_NAMES: dict[str, str] = {
+    "kitchen": "kitchen",
+    "kitchenette": "kitchenette",
+    "living room": "living_room",
+    "lounge": "living_room",
+    "sitting room": "living_room",
+    "family room": "living_room",
+    "bedroom": "bedroom",
+    "bed room": "bedroom",
+    "bathroom": "bathroom",
+    "toilet": "bathroom",
+    "dining room": "dining_room",
+    "hall": "hall",
+    "hallway": "hall",
+    "entrance": "hall",
+    "corridor": "corridor",
+    "office": "office",
+    "study": "office",
+    "lab": "lab",
+    "laboratory": "lab",
+    "workshop": "workshop",
+    "storage": "storage",
+    "storage room": "storage",
+    "store room": "storage",
+    "storeroom": "storage",
+    "meeting room": "meeting_room",
+    "conference room": "meeting_room",
+    "garage": "garage",
+    "basement": "basement",
+    "utility room": "utility_room",
+    "laundry": "laundry",
+    "laundry room": "laundry",
+}
+
+FLOOR_WORDS = frozenset({"floor", "ground"})
+
+# Words dropped from a class name before matching: articles, quantifiers, and the usual prompt templates' words.
+STOP_WORDS = frozenset({"a", "an", "the", "some", "this", "that", "these", "those", "my", "your", "one", "any"})
+_PROMPT_PREFIXES = ("a photo of", "a picture of", "an image of", "photo of", "picture of", "image of")
+COLOR_ALIASES = {"grey": "gray", "violet": "purple", "golden": "yellow"}
+_IRREGULAR_PLURALS = {
+    "knives": "knife",
+    "shelves": "shelf",
+    "bookshelves": "bookshelf",
+    "leaves": "leaf",
+    "loaves": "loaf",
+}
+
+
+def normalize_text(text: str) -> str:
+    """Lower case, every run of non-alphanumerics one space: "Coffee-Mug!" -> "coffee mug"."""
+    return " ".join(re.sub(r"[^a-z0-9]+", " ", text.lower()).split())
+
+
+def singular(word: str) -> str:
+    """English plural -> singular for the nouns a household instruction uses (rules, not a dictionary)."""
+    if word in _IRREGULAR_PLURALS:
+        return _IRREGULAR_PLURALS[word]
+    if len(word) > 4 and word.endswith("ies"):
+        return word[:-3] + "y"
+    if len(word) > 3 and word.endswith(("ches", "shes", "xes", "sses", "zes", "oes")):
+        return word[:-2]
+    if len(word) > 2 and word.endswith("s") and not word.endswith(("ss", "us", "is")):
+        return word[:-1]
+    return word
+
+
+def color_name(word: str) -> str | None:
+    """A colour word -> the simulator's colour name ("grey" -> "gray"), or None when it is not a colour."""
+    word = COLOR_ALIASES.get(word, word)
+    return word if word in COLORS else None
+
+
+def object_class(phrase: str) -> str | None:
+    """A normalised, singular noun phrase -> object class, trying the phrase and its spelling without spaces."""
+    for candidate in (phrase, phrase.replace(" ", "")):
+        if candidate in OBJECT_CLASSES:
+            return candidate
+        if candidate in CLASS_SYNONYMS:
+            return CLASS_SYNONYMS[candidate]
+    return None
+
+
+def furniture_type(phrase: str) -> str | None:
+    """A normalised, singular noun phrase -> furniture type ("bookcase" -> "shelf"), or None."""
+    for candidate in (phrase, phrase.replace(" ", "")):
+        if candidate in FURNITURE_TYPES:
+            return candidate
+        if candidate in FURNITURE_SYNONYMS:
+            return FURNITURE_SYNONYMS[candidate]
+    return None
+
+
+def room_key(name: str) -> str:
+    """A room name in any spelling ("Living_Room", "living room") -> its comparison key ("livingroom")."""
+    return normalize_text(name).replace(" ", "")
+
+
+def room_matches(reference: str, room_name: str) -> bool:
+    """Whether a room reference of an instruction ("office", "living_room") names this room of a layout.
+
+    The room's name must equal the reference or begin with it once spaces and underscores are dropped:
+    "office" names "office_a" and "office_b", "corridor" names "corridor_north", "kitchen" names "kitchenette".
+    """
+    ref, name = room_key(reference), room_key(room_name)
+    return bool(ref) and name.startswith(ref)
+
+
+def parse_class_name(name: str) -> tuple[str | None, str | None]:
+    """Free-text name -> (simulator object class or None, required colour or None).
+
+    >>> parse_class_name("Water Bottles")
+    ('bottle', None)
+    >>> parse_class_name("a red mug")
+    ('cup', 'red')
+    >>> parse_class_name("giraffe")
+    (None, None)
+    """
+    text = normalize_text(name)
+    for prefix in _PROMPT_PREFIXES:
+        if text.startswith(prefix + " "):
+            text = text[len(prefix) + 1 :]
+            break
+    # "bottle of water" -> "bottle": the head noun comes before "of"
+    text = text.split(" of ", 1)[0]
+    words = [singular(w) for w in text.split() if w not in STOP_WORDS]
+    colors = [color_name(w) for w in words if color_name(w)]
+    words = [w for w in words if color_name(w) is None]
+    color = colors[-1] if colors else None
+    for start in range(len(words)):
+        cls = object_class(" ".join(words[start:]))
+        if cls is not None:
+            return cls, color
+    return None, None

@@ -32,6 +32,12 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--out", default="outputs/tour", help="output folder for tour.png and tour.json")
     tour.add_argument("--max-sim-time", type=float, default=300.0, help="stop after this many simulated seconds")
     tour.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
+    parse.add_argument(
+        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
+    )
+    parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
     return parser
 
 
@@ -75,6 +81,23 @@ def _cmd_tour(args) -> int:
     return EXIT_OK
 
 
+def _cmd_parse(args) -> int:
+    from anywherevla.task import TaskParseError, parse_instruction
+
+    rooms = ()
+    if args.world is not None:
+        from anywherevla.sim.world import load_world
+
+        rooms = [room.name for room in load_world(args.world).rooms]
+    try:
+        graph = parse_instruction(args.instruction, room_names=rooms)
+    except TaskParseError as err:
+        print(f"anywherevla: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(graph.to_json())
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -82,7 +105,7 @@ def main(argv: list[str] | None = None) -> int:
     from anywherevla.sim.world import WorldError
 
     try:
-        return {"worlds": _cmd_worlds, "tour": _cmd_tour}[args.command](args)
+        return {"worlds": _cmd_worlds, "tour": _cmd_tour, "parse": _cmd_parse}[args.command](args)
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -19,6 +19,15 @@ from anywherevla.task.graph import (
     TaskGraph,
     TaskNode,
 )
+from anywherevla.task.grounding import (
+    CandidateCheck,
+    Grounder,
+    GroundingConfig,
+    GroundingResult,
+    NamedRoom,
+    SupportEstimate,
+    SupportPrior,
+)
 from anywherevla.task.parser import (
     InstructionParser,
     ParserConfig,
@@ -29,6 +38,13 @@ from anywherevla.task.parser import (
 
 __all__ = [
     "ApproachNode",
+    "CandidateCheck",
+    "Grounder",
+    "GroundingConfig",
+    "GroundingResult",
+    "NamedRoom",
+    "SupportEstimate",
+    "SupportPrior",
     "Destination",
     "FindNode",
     "InstructionParser",

@@ -1,0 +1,91 @@
+"""The Feetech wheel-mode base driver, through LeRobot's FeetechMotorsBus, against an emulated bus of
+STS3215 servos speaking the SCServo packet protocol over a serial cable of two pseudo-terminals."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from anywherevla.robots.hermesbot.base import BaseLinkError
+from anywherevla.robots.hermesbot.config_hermesbot import FeetechBaseConfig
+from anywherevla.robots.hermesbot.feetech_base import FeetechBase
+from tests.robots import base_checks
+from tests.robots.feetech_peer import MODE, TORQUE, FeetechBus
+from tests.robots.serial_link import SerialCable
+
+LEFT, RIGHT = 7, 8
+
+
+@pytest.fixture
+def rig():
+    cable = SerialCable()
+    peer = FeetechBus([LEFT, RIGHT], device_path=cable.device_end)
+    driver = FeetechBase(FeetechBaseConfig(port=cable.robot_end))
+    driver.connect()
+    yield driver, peer, cable
+    driver.disconnect()
+    peer.close()
+    cable.close()
+
+
+def wheel_speeds(peer):
+    def read():
+        steps = np.array([peer.velocity(LEFT), peer.velocity(RIGHT)])
+        return steps * 2 * math.pi / 4096 * np.array([-1.0, 1.0])  # the left servo is mounted mirrored
+
+    return read
+
+
+def test_connect_sets_velocity_mode_and_torque(rig):
+    _, peer, _ = rig
+    for servo in (LEFT, RIGHT):
+        assert peer.query("byte", servo, MODE) == 1
+        assert peer.query("byte", servo, TORQUE) == 1
+
+
+def test_drives_and_integrates_odometry(rig):
+    driver, peer, _ = rig
+    base_checks.check_drives_and_integrates_odometry(driver, wheel_speeds(peer))
+
+
+def test_odometry_survives_the_encoder_wrapping(rig):
+    driver, peer, _ = rig
+    # 0.3 m/s is 3.5 rad/s: the 4096-step position register wraps more than once in 2.5 s. The
+    # odometry must follow the horns' true rotation (the peer's unwrapped angle), wraps and all.
+    base_checks.drive(driver, 0.3, 0.0, 0.4)
+    x0, horn0 = driver.pose.x, peer.query("position", RIGHT)
+    base_checks.drive(driver, 0.3, 0.0, 2.5)
+    driver.stop()
+    base_checks.wait_until(lambda: peer.velocity(RIGHT) == 0.0, 0.5)
+    time.sleep(0.2)
+    turned_rad = (peer.query("position", RIGHT) - horn0) * 2 * math.pi / 4096
+    assert turned_rad > 2 * math.pi, "the register did not wrap: the test proves nothing"
+    assert abs((driver.pose.x - x0) - turned_rad * driver.config.wheel_radius_m) < 0.01
+
+
+def test_watchdog_stops_the_wheels(rig):
+    driver, peer, _ = rig
+    base_checks.check_watchdog(driver, wheel_speeds(peer))
+
+
+def test_speed_and_acceleration_limits(rig):
+    driver, peer, _ = rig
+    base_checks.check_speed_and_acceleration_limits(driver, wheel_speeds(peer))
+
+
+def test_link_loss_is_reported_and_recovered(rig):
+    driver, peer, cable = rig
+    base_checks.check_link_loss_and_recovery(driver, cable, wheel_speeds(peer))
+
+
+def test_disconnect_stops_the_wheels(rig):
+    driver, peer, _ = rig
+    base_checks.check_disconnect_stops(driver, wheel_speeds(peer))
+
+
+def test_missing_servo_is_a_clear_error():
+    peer = FeetechBus([LEFT])
+    with pytest.raises(BaseLinkError, match="Missing motor IDs"):
+        FeetechBase(FeetechBaseConfig(port=peer.port)).connect()
+    peer.close()

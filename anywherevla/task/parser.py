@@ -436,10 +436,15 @@ class RuleBasedParser:
                 reason = "the instruction names no object"
             raise TaskParseError(f"did not understand {text.strip()!r}: {reason}", text)
         target = TargetObject(task.target.value, task.target.color, tuple(task.relations), task.target_text)
-        if task.place is not None and task.place.class_name == target.class_name:
+        if (
+            task.place is not None
+            and task.place.class_name == target.class_name
+            and target.color in (None, task.place.color)
+        ):
             raise TaskParseError(
-                f"did not understand {task.place.text!r}: the {target.class_name} cannot be placed in a "
-                f"{target.class_name}",
+                f"did not understand {task.place.text!r}: the {target.class_name} to pick up could be the "
+                f"{task.place.description} itself; name its colour (e.g. 'put the brown {target.class_name} "
+                f"{task.place.text}')",
                 text,
             )
         notes = list(task.notes)

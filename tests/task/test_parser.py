@@ -1,6 +1,7 @@
 """Instruction parser: the paper's template, its variants, relations, and the instructions it must refuse."""
 
 import json
+import random
 import time
 
 import pytest
@@ -150,6 +151,7 @@ def test_the_issues_phrasings():
         ),
         ("grab the bottle, and then go back", (FULL, "bottle", None, set(), ("box", "blue"), ("user", None))),
         ("return the book to me", (FULL, "book", None, set(), ("box", "blue"), ("user", None))),
+        ("put the brown box in the blue box", (PICK_ONLY, "box", "brown", set(), ("box", "blue"), None)),
         ("carry the can to the bedroom", (FULL, "can", None, set(), ("box", "blue"), ("room", "bedroom"))),
     ],
 )
@@ -227,7 +229,8 @@ def test_world_room_names_are_understood_when_given():
         ("put the apple in the red bowl and bring it to me", "cannot also be brought back"),
         ("pick up the shiny bottle", "'shiny'"),
         ("pick up the red blue bottle", "two colours"),
-        ("put the box in the box", "cannot be placed in a box"),
+        ("put the box in the box", "could be the blue box itself"),
+        ("put the blue box in the blue box", "name its colour"),
         ("the cup on the shelf", "names 'the cup' but no action"),
         ("find", "'find' needs an object"),
     ],
@@ -303,3 +306,24 @@ def test_deterministic_and_under_a_millisecond_a_sentence():
                 parse_instruction(s)
         best = min(best, (time.perf_counter() - t0) / (100 * len(sentences)))
     assert best < 1e-3
+
+
+def test_any_word_salad_is_a_graph_or_a_task_parse_error():
+    words = (
+        "pick up grab take get put place drop bring fetch give me it the a red blue box bottle cup can table shelf "
+        "kitchen living room floor from on in into onto next to near back here return come find go approach and "
+        "then , . ? ! of water for us over down up this that them two cabinet sofa counter top inside out off by"
+    ).split()
+    rng = random.Random(0)
+    parsed = 0
+    for _ in range(3000):
+        text = " ".join(rng.choice(words) for _ in range(rng.randint(0, 12)))
+        try:
+            graph = parse_instruction(text)
+        except TaskParseError as err:
+            assert "did not understand" in str(err) or "must be text" in str(err)
+            continue
+        parsed += 1
+        assert json.loads(graph.to_json()) == graph.to_dict()
+        assert graph.node_types[0] == "find"
+    assert parsed > 0

@@ -2,7 +2,7 @@
 
 The scene, in the map frame (metres): a living room (x 0..5) and a kitchen (x 5..10), 6 m deep, walled.
 A dining table (1.2 x 0.8 m, top 0.75 m) stands free in the living room, a sofa (2.0 x 0.9 m) against
-nothing, a counter (2.8 x 0.6 m, top 0.90 m) against the kitchen's south wall. Bottles: on the table, on
+nothing, a counter (2.8 x 0.6 m, top 0.90 m) in the kitchen's corner, touching two walls. Bottles: on the table, on
 the counter, on the floor, and one in the open kitchen at table height with nothing under it.
 """
 
@@ -25,7 +25,7 @@ RES = 0.08
 ROOMS = (NamedRoom("living_room", (0.0, 0.0), (5.0, 6.0)), NamedRoom("kitchen", (5.0, 0.0), (10.0, 6.0)))
 TABLE = ((1.9, 2.6), (3.1, 3.4))  # (min xy, max xy)
 SOFA = ((1.5, 4.8), (3.5, 5.7))
-COUNTER = ((5.8, 0.0), (8.6, 0.6))
+COUNTER = ((7.2, 0.0), (10.0, 0.6))  # in the kitchen's south-east corner
 BOTTLE = (0.066, 0.066, 0.20)  # extent of a mapped bottle (its points' box)
 
 
@@ -73,11 +73,11 @@ def scene():
     grid = make_grid(TABLE, SOFA, COUNTER)
     objects = [
         obj(1, "bottle", on_top((2.4, 3.2), 0.75), confidence=0.60),  # on the table
-        obj(2, "bottle", on_top((7.2, 0.35), 0.90), confidence=0.95),  # on the counter, seen best
+        obj(2, "bottle", on_top((9.3, 0.35), 0.90), confidence=0.95),  # on the counter, seen best
         obj(3, "bottle", (4.0, 5.2, 0.11), confidence=0.90),  # on the living room floor, by the sofa
         obj(4, "bottle", on_top((8.0, 4.0), 0.75), confidence=0.85),  # at table height over empty floor
         obj(5, "red cup", on_top((2.6, 3.0), 0.75, (0.08, 0.08, 0.10))),
-        obj(6, "white cup", on_top((7.6, 0.35), 0.90, (0.08, 0.08, 0.10))),
+        obj(6, "white cup", on_top((8.6, 0.35), 0.90, (0.08, 0.08, 0.10))),
     ]
     return Grounder(lambda: grid, ROOMS), grid, objects
 
@@ -202,6 +202,10 @@ def test_support_estimate_measures_the_surface_footprint(scene):
     assert "table" in table.furniture_types and "counter" not in table.furniture_types
     counter = grounder.support(objects[1], grid)
     assert "counter" in counter.furniture_types and "table" not in counter.furniture_types
+    # the walls it touches are opened away: the counter's depth plus one wall cell, not the corner's L
+    assert counter.footprint_short_side_m == pytest.approx(0.6 + RES, abs=RES)
+    walls_kept = Grounder(lambda: grid, config=GroundingConfig(wall_max_thickness_m=0.0)).support(objects[1])
+    assert walls_kept.footprint_short_side_m > 1.2 and "counter" not in walls_kept.furniture_types
     assert grounder.support(objects[2]).on_floor
     assert grounder.support(objects[3]).to_dict()["surface_found"] is False
 

@@ -47,6 +47,8 @@ SO101_JOINT_KEYS = tuple(f"{motor}.pos" for motor in MOTORS)
 # The VLA cameras of HermesBot (640x480 RGB).
 VLA_CAMERAS = ("wrist", "base", "third_person")
 CAMERA_SHAPE = (480, 640, 3)
+# run_policy leaves out waits shorter than this (seconds): a simulator's clock moves in whole physics steps.
+MIN_SLEEP_S = 1e-3
 
 # What `--optimizer.*` / `--scheduler.*` mean in the policy's preset fields (SmolVLA, Pi0 and most others).
 PRESET_FIELDS = {
@@ -496,7 +498,9 @@ def run_policy(
     """Run the policy on a connected robot at `fps` until `max_steps`, `duration_s` or `should_stop`.
 
     Time is the robot's ``clock`` when it has one (the simulator's: ``send_action`` advances it by one
-    period, so nothing sleeps), else wall time, sleeping out the rest of each period.
+    period, so there is next to nothing to wait), else wall time. Periods end on a fixed schedule
+    (start + k / fps), so waits do not accumulate drift; a period that ends later than its deadline
+    counts as an overrun.
     """
     if max_steps is None and duration_s is None and should_stop is None:
         raise ValueError("give max_steps, duration_s or should_stop, or the run never ends")
@@ -507,9 +511,10 @@ def run_policy(
     run = PolicyRun()
     runner.reset()
     start = clock.now()
+    deadline = start  # end of the current control period, on a fixed schedule (no drift)
     while max_steps is None or run.steps < max_steps:
         tick = clock.now()
-        if duration_s is not None and tick - start >= duration_s - 1e-9:
+        if duration_s is not None and tick - start >= duration_s - MIN_SLEEP_S:
             break
         observation = robot.get_observation()
         if should_stop is not None and should_stop(observation):
@@ -518,9 +523,12 @@ def run_policy(
         robot.send_action(runner.step(observation, task))
         run.step_times_s.append(runner.last_step_s)
         run.steps += 1
-        elapsed = clock.now() - tick
-        if elapsed > period_s + 1e-6:
+        deadline += period_s
+        now = clock.now()
+        if now > deadline + MIN_SLEEP_S:
             run.overruns += 1
-        clock.sleep(period_s - elapsed)
+            deadline = max(deadline, now - period_s)  # late by more than a period: do not catch up in a burst
+        elif deadline - now > MIN_SLEEP_S:
+            clock.sleep(deadline - now)
     run.duration_s = clock.now() - start
     return run

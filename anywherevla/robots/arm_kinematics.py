@@ -71,13 +71,14 @@ class ArmKinematics:
         if approach_axis is not None:
             axis = np.asarray(approach_axis, dtype=np.float64)
             axis = axis / np.linalg.norm(axis)
-            # the site's z axis is the tool axis: align it with the approach direction
+            # The site's z axis is the tool axis: align it with the approach direction. The jaws open
+            # along the site's y axis: keep it horizontal, so a side grasp closes around an upright object.
             z = axis
-            x = np.cross([0.0, 0.0, 1.0], z)
-            if np.linalg.norm(x) < 1e-6:
-                x = np.array([1.0, 0.0, 0.0])
-            x /= np.linalg.norm(x)
-            y = np.cross(z, x)
+            y = np.cross([0.0, 0.0, 1.0], z)
+            if np.linalg.norm(y) < 1e-6:
+                y = np.array([0.0, 1.0, 0.0])
+            y /= np.linalg.norm(y)
+            x = np.cross(y, z)
             rotation = mink.SO3.from_matrix(np.column_stack([x, y, z]))
             axis_task = mink.FrameTask("tcp", "site", position_cost=1.0, orientation_cost=0.3, lm_damping=1e-3)
             axis_task.set_target(mink.SE3.from_rotation_and_translation(rotation, target))

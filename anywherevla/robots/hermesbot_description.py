@@ -23,6 +23,16 @@ ARM_LIMITS_DEG = {
     "wrist_roll": (-160.0, 160.0),
 }
 
+# Arm pose after a reset and between tasks, in degrees: folded back over the deck, out of the way of the base's motion.
+STOW_POSE_DEG = {
+    "shoulder_pan": 0.0,
+    "shoulder_lift": -100.0,
+    "elbow_flex": 97.0,
+    "wrist_flex": -95.0,
+    "wrist_roll": 0.0,
+    "gripper": 0.0,
+}
+
 
 @dataclass(frozen=True)
 class HermesBotGeometry:

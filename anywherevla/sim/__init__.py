@@ -1,9 +1,12 @@
-"""The simulated HermesBot: world files, the MuJoCo model, sensor models and the `hermesbot_sim` robot.
+"""The simulated HermesBot: world files, the MuJoCo model, sensor models, the `hermesbot_sim` robot and the
+`hermesbot_expert` teleoperator.
 
 Only this package and the evaluation may read the simulator's truth.
 """
 
+from anywherevla.sim.config_hermesbot_expert import HermesBotExpertConfig
 from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
+from anywherevla.sim.hermesbot_expert import HermesBotExpert
 from anywherevla.sim.hermesbot_sim import HermesBotSim
 
-__all__ = ["HermesBotSim", "HermesBotSimConfig"]
+__all__ = ["HermesBotExpert", "HermesBotExpertConfig", "HermesBotSim", "HermesBotSimConfig"]

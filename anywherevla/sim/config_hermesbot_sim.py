@@ -8,6 +8,8 @@ from lerobot.robots import RobotConfig
 
 from anywherevla.sim.params import SimulationParams
 
+SCENES = ("world", "pickplace")
+
 
 @RobotConfig.register_subclass("hermesbot_sim")
 @dataclass
@@ -18,6 +20,11 @@ class HermesBotSimConfig(RobotConfig):
     seed: int | None = None
     # Objects are placed on surfaces within this distance of the start (metres); None: anywhere.
     spawn_radius_m: float | None = None
+    # "world": the robot at the world file's start (the mission). "pickplace": the robot already at an
+    # approach pose in front of an object of `target_class` on a table (manipulation data and trials);
+    # every `new_episode()` draws the next seeded scene.
+    scene: str = "world"
+    target_class: str = "bottle"
     # Control rate: every `send_action` advances simulated time by 1 / fps (the data set's 15 fps).
     fps: int = 15
     # Include the base velocities `x.vel` (m/s) and `theta.vel` (deg/s) in observations and actions.
@@ -34,6 +41,8 @@ class HermesBotSimConfig(RobotConfig):
         super().__post_init__()
         if self.fps <= 0:
             raise ValueError(f"fps must be positive, got {self.fps}")
+        if self.scene not in SCENES:
+            raise ValueError(f"unknown scene '{self.scene}'; choose one of {', '.join(SCENES)}")
         unknown = set(self.camera_names) - {"wrist", "base", "third_person"}
         if unknown:
             raise ValueError(f"unknown camera {sorted(unknown)}; the simulator has wrist, base, third_person")

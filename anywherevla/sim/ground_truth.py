@@ -10,8 +10,11 @@ from scipy import ndimage
 from anywherevla.sim.world import World
 
 
-def floor_grid(world: World, resolution_m: float = 0.08) -> tuple[np.ndarray, np.ndarray]:
-    """Cells of open floor (inside a room, not under a wall or furniture) and their centres (x, y)."""
+def floor_grid(world: World, resolution_m: float = 0.08, inflate_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Cells of open floor (inside a room, not under a wall or furniture) and their centres (x, y).
+
+    With ``inflate_m``, cells whose centre lies within that distance of a wall or furniture are not floor.
+    """
     lo, hi = world.bounds()
     shape = np.ceil((hi - lo) / resolution_m).astype(int)[::-1]
     rows, cols = np.indices(shape)
@@ -22,12 +25,12 @@ def floor_grid(world: World, resolution_m: float = 0.08) -> tuple[np.ndarray, np
         floor |= (xs >= room.min[0]) & (xs <= room.max[0]) & (ys >= room.min[1]) & (ys <= room.max[1])
     for wall in world.walls():
         c, h = wall.box()
-        floor &= ~((np.abs(xs - c[0]) <= h[0]) & (np.abs(ys - c[1]) <= h[1]))
+        floor &= ~((np.abs(xs - c[0]) <= h[0] + inflate_m) & (np.abs(ys - c[1]) <= h[1] + inflate_m))
     for f in world.furniture:
         yaw = math.radians(f.yaw_deg)
         lx = (xs - f.center[0]) * math.cos(yaw) + (ys - f.center[1]) * math.sin(yaw)
         ly = -(xs - f.center[0]) * math.sin(yaw) + (ys - f.center[1]) * math.cos(yaw)
-        floor &= ~((np.abs(lx) <= f.size_m[0] / 2) & (np.abs(ly) <= f.size_m[1] / 2))
+        floor &= ~((np.abs(lx) <= f.size_m[0] / 2 + inflate_m) & (np.abs(ly) <= f.size_m[1] / 2 + inflate_m))
     return floor, np.stack([xs, ys], axis=-1)
 
 

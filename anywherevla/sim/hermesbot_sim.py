@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import logging
 import math
+import weakref
 from functools import cached_property
 
 from lerobot.lerobot_types import RobotAction, RobotObservation
 from lerobot.robots import Robot
 from lerobot.robots.utils import ensure_safe_goal_position
 from lerobot.utils.decorators import check_if_already_connected, check_if_not_connected
+from lerobot.utils.errors import DeviceNotConnectedError
 
 from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
@@ -24,6 +26,20 @@ from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
 from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH
 
 logger = logging.getLogger(__name__)
+
+# The connected simulated robots of this process: the privileged expert finds its robot here.
+_CONNECTED: weakref.WeakSet[HermesBotSim] = weakref.WeakSet()
+
+
+def connected_robot() -> HermesBotSim:
+    """The one connected ``hermesbot_sim`` robot of this process."""
+    robots = list(_CONNECTED)
+    if len(robots) != 1:
+        raise RuntimeError(
+            f"expected exactly one connected hermesbot_sim robot in this process, found {len(robots)}; "
+            "the simulator expert drives the simulated robot that the same command connects"
+        )
+    return robots[0]
 
 
 class SimClock:
@@ -61,6 +77,8 @@ class HermesBotSim(Robot):
         self.config = config
         self.simulation = None
         self.clock: SimClock | None = None
+        self.episode = 0
+        self.pickplace = None  # the current PickPlaceScene when config.scene == "pickplace"
         self.cameras = {name: SimulatedCamera(self, name, config.fps) for name in config.camera_names}
 
     # ----- features -------------------------------------------------------------------------------
@@ -90,13 +108,36 @@ class HermesBotSim(Robot):
 
     @check_if_already_connected
     def connect(self, calibrate: bool = True) -> None:
+        self.episode = 0
+        self._build()
+        _CONNECTED.add(self)
+        logger.info("%s connected to world '%s' (seed %s)", self, self.simulation.world.name, self.config.seed)
+
+    def new_episode(self) -> None:
+        """Start the next scene: with ``scene="pickplace"``, a new seeded placement of the object and the
+        robot at its approach pose; with ``scene="world"``, the world again from its start."""
+        if self.simulation is None:
+            raise DeviceNotConnectedError(f"{self} is not connected.")
+        self.simulation.close()
+        self.episode += 1
+        self._build()
+
+    def _build(self) -> None:
+        from anywherevla.sim.pickplace import make_pickplace_scene
         from anywherevla.sim.simulator import HermesBotSimulation
         from anywherevla.sim.world import load_world
 
-        world = load_world(self.config.world, seed=self.config.seed, radius_m=self.config.spawn_radius_m)
-        self.simulation = HermesBotSimulation(world, self.config.simulation, seed=self.config.seed or 0)
+        c = self.config
+        seed = (c.seed or 0) + self.episode
+        if c.scene == "pickplace":
+            self.pickplace = make_pickplace_scene(load_world(c.world), seed, c.target_class)
+            world = self.pickplace.world
+        else:
+            self.pickplace = None
+            world_seed = None if c.seed is None else seed
+            world = load_world(c.world, seed=world_seed, radius_m=c.spawn_radius_m)
+        self.simulation = HermesBotSimulation(world, c.simulation, seed=seed)
         self.clock = SimClock(self.simulation)
-        logger.info("%s connected to world '%s' (seed %s)", self, world.name, self.config.seed)
 
     @property
     def is_calibrated(self) -> bool:
@@ -144,6 +185,7 @@ class HermesBotSim(Robot):
 
     @check_if_not_connected
     def disconnect(self) -> None:
+        _CONNECTED.discard(self)
         self.simulation.stop_base()
         self.simulation.close()
         self.simulation = None

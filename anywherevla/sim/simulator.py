@@ -11,7 +11,7 @@ import math
 import mujoco
 import numpy as np
 
-from anywherevla.robots.hermesbot_description import ARM_JOINTS, HermesBotGeometry
+from anywherevla.robots.hermesbot_description import ARM_JOINTS, STOW_POSE_DEG, HermesBotGeometry
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, angle_wrap
 from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, build_mjcf, nav_camera_intrinsics
 from anywherevla.sim.params import SimulationParams
@@ -22,16 +22,6 @@ from anywherevla.sim.sensors import (
     noisy_depth,
 )
 from anywherevla.sim.world import World
-
-# Arm pose after reset, in degrees: folded back over the deck, out of the way of the base's motion.
-STOW_POSE_DEG = {
-    "shoulder_pan": 0.0,
-    "shoulder_lift": -100.0,
-    "elbow_flex": 97.0,
-    "wrist_flex": -95.0,
-    "wrist_roll": 0.0,
-    "gripper": 0.0,
-}
 
 
 class HermesBotSimulation:

@@ -141,7 +141,7 @@ class FeetechBaseConfig(BaseDriverConfig):
 class VLP16Config:
     """The Velodyne VLP-16: its data packets arrive over UDP."""
 
-    # Local address and port to listen on ("0.0.0.0": every interface).
+    # Local address and port to listen on ("0.0.0.0": every interface; port 0: any free port).
     host: str = "0.0.0.0"
     port: int = 2368
     # The sensor's address; packets from any other address are dropped. None: accept any sender.
@@ -149,11 +149,27 @@ class VLP16Config:
     # Points closer or farther than these are dropped (metres).
     min_range_m: float = 0.3
     max_range_m: float = 100.0
+    # A rotation starts and ends where the sensor passes this azimuth (degrees, the sensor's own
+    # clockwise azimuth; 0: straight ahead, so the cut lies in front of the robot, as in the ROS driver).
+    cut_angle_deg: float = 0.0
+    # Rotations with fewer packets than this share of a full turn (the first one after start, ones with
+    # lost packets) are dropped and counted, never handed out.
+    min_rotation_coverage: float = 0.95
     # `read_scan` waits this long for a rotation newer than the last one it returned (seconds).
     scan_timeout_s: float = 0.5
     # Mounting of the sensor in the base frame: position (metres) and roll, pitch, yaw (degrees).
     xyz_m: tuple[float, float, float] = _GEOMETRY.lidar_xyz_m
     rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if not 0 <= self.port <= 65535:
+            raise ValueError(f"lidar port must be 0..65535, got {self.port}")
+        if not 0 < self.min_range_m < self.max_range_m:
+            raise ValueError(f"need 0 < min_range_m < max_range_m, got {self.min_range_m} and {self.max_range_m}")
+        if not 0 < self.min_rotation_coverage <= 1:
+            raise ValueError(f"min_rotation_coverage is a share of a turn in (0, 1], got {self.min_rotation_coverage}")
+        if self.scan_timeout_s <= 0:
+            raise ValueError(f"scan_timeout_s must be positive, got {self.scan_timeout_s}")
 
 
 # ----- cameras --------------------------------------------------------------------------------------
@@ -182,25 +198,39 @@ class HermesBotConfig(RobotConfig):
     # Joint positions in degrees (LeRobot's default for the SO-101); the gripper is 0..100 either way.
     use_degrees: bool = True
     disable_torque_on_disconnect: bool = True
+    # Extra attempts of a failed read of the arm's joints (LeRobot's SO-101 `num_read_retries`).
+    num_read_retries: int = 2
     # Include the base velocities `x.vel` (m/s) and `theta.vel` (deg/s) in observations and actions.
     # The paper's manipulation data set is arm-only: state (6,) and action (6,).
     use_base: bool = True
-    # The VLA cameras, by LeRobot camera config (RealSense by serial, OpenCV by index or path).
+    # The VLA cameras, by LeRobot camera config (RealSense by serial, OpenCV by index or path), named
+    # like the simulator's: wrist, base, third_person (any subset).
     cameras: dict[str, CameraConfig] = field(default_factory=default_vla_cameras)
-    # The base driver: `modbus` (the authors' controllers) or `feetech` (wheel-mode servos).
-    base: BaseDriverConfig = field(default_factory=ModbusBaseConfig)
-    lidar: VLP16Config = field(default_factory=VLP16Config)
-    # The navigation RGB-D camera (D435i), read by `read_nav_camera`, not recorded in data sets.
-    nav_camera: CameraConfig = field(default_factory=default_nav_camera)
+    # The base driver: `modbus` (the authors' controllers) or `feetech` (wheel-mode servos); None: an arm
+    # on a table, without base (then `use_base` must be false).
+    base: BaseDriverConfig | None = field(default_factory=ModbusBaseConfig)
+    # The VLP-16; None: no LiDAR (`read_scan` then says so).
+    lidar: VLP16Config | None = field(default_factory=VLP16Config)
+    # The navigation RGB-D camera (D435i), read by `read_nav_camera`, not recorded in data sets; None: none.
+    nav_camera: CameraConfig | None = field(default_factory=default_nav_camera)
     # Its pinhole intrinsics (fx, fy, cx, cy in pixels); None: asked from the RealSense at connect.
     nav_camera_intrinsics_px: tuple[float, float, float, float] | None = None
     # Its mounting in the base frame: position (metres), and roll, pitch (positive: looking down)
     # and yaw of its viewing direction (degrees).
     nav_camera_xyz_m: tuple[float, float, float] = _GEOMETRY.nav_camera_xyz_m
     nav_camera_rpy_deg: tuple[float, float, float] = (0.0, _GEOMETRY.nav_camera_pitch_deg, 0.0)
+    # The package that registers this robot type. LeRobot's recording and training tools take it out of
+    # the command line before parsing; `lerobot-calibrate` (plain draccus) passes it through, so the field
+    # exists for the same command line to work with every tool. It has no effect.
+    discover_packages_path: str | None = None
 
     def __post_init__(self):
         super().__post_init__()
+        unknown = set(self.cameras) - set(VLA_CAMERAS)
+        if unknown:
+            raise ValueError(
+                f"unknown camera name(s) {sorted(unknown)}; HermesBot's VLA cameras are {', '.join(VLA_CAMERAS)}"
+            )
         if self.nav_camera is not None:
             for attr in ("width", "height", "fps"):
                 if getattr(self.nav_camera, attr) is None:
@@ -209,7 +239,9 @@ class HermesBotConfig(RobotConfig):
             raise ValueError(
                 f"nav_camera_intrinsics_px is (fx, fy, cx, cy) in pixels, got {self.nav_camera_intrinsics_px}"
             )
-        if self.base.port == self.port:
+        if self.use_base and self.base is None:
+            raise ValueError("use_base=true needs a base driver: set robot.base (modbus or feetech) or use_base=false")
+        if self.base is not None and self.base.port == self.port:
             raise ValueError(
                 f"the base driver and the arm both use port {self.port}; each needs its own serial adapter"
             )

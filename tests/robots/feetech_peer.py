@@ -4,7 +4,7 @@ Good enough for LeRobot's ``FeetechMotorsBus``: PING, READ, WRITE, SYNC_READ and
 per-servo control table (the addresses of LeRobot's STS/SMS table), little-endian words, sign-magnitude
 speeds and homing offset, checksums checked (a bad packet gets no answer, as on the real bus). The
 servos move: in position mode (0) toward their goal at ``position_speed_steps_s``, in velocity mode (1)
-at their goal velocity, only while torque is on.
+at their goal velocity, only while torque is on; with torque off the goal position follows the horn.
 """
 
 from __future__ import annotations
@@ -73,6 +73,9 @@ class Servo:
             self.position += speed * dt
         present = int(round(self.position - self.homing_offset)) % RESOLUTION
         self._put(PRESENT_POS, present)
+        if not self.memory[TORQUE]:
+            # With torque off the goal follows the horn, so enabling torque holds the arm where it is.
+            self._put(GOAL_POS, present)
         self._put(PRESENT_VEL, _to_sign_magnitude(int(round(speed)), 15))
 
     def set_present_position(self, steps: int) -> None:

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import velodyne_decoder as vd
-from velodyne_decoder.velodyne_decoder_pylib import TimePair
 from scipy.spatial.transform import Rotation
+from velodyne_decoder.velodyne_decoder_pylib import TimePair
 
 from anywherevla.robots.hermesbot.config_hermesbot import VLP16Config
 from anywherevla.robots.interface import LidarScan, WallClock

@@ -1,0 +1,8 @@
+"""The real HermesBot: LeRobot robot ``hermesbot``, its base drivers, the VLP-16 driver, the teleoperator
+``hermesbot_teleop`` (SO-101 leader arm plus base keys) and the ``pattern`` test camera."""
+
+from anywherevla.robots.hermesbot.config_hermesbot import HermesBotConfig
+from anywherevla.robots.hermesbot.hermesbot import HermesBot
+from anywherevla.robots.hermesbot.pattern_camera import PatternCamera, PatternCameraConfig
+
+__all__ = ["HermesBot", "HermesBotConfig", "PatternCamera", "PatternCameraConfig"]

@@ -32,7 +32,7 @@ REACH_POSES = (
     (0.0, -80.0, 90.0, -80.0, 0.0, 40.0),
 )
 # Training: few steps with a short warm-up and a high rate, so the loss visibly falls.
-TRAIN_STEPS, TRAIN_BATCH, LOG_FREQ = 30, 8, 5
+TRAIN_STEPS, TRAIN_BATCH, LOG_FREQ = 20, 8, 5
 LOSS_LINE = re.compile(r"step:\S+ .*?loss:([0-9.]+)")
 
 
@@ -117,6 +117,9 @@ def tiny_train_args(vlm_dir: Path, dataset_root: Path, output_dir: Path, repo_id
 
 def run_train_py(args: list[str], cwd: Path, timeout_s: float = 300) -> subprocess.CompletedProcess:
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "HF_DATASETS_OFFLINE": "1", "WANDB_MODE": "disabled"}
+    # One intra-op thread: the tiny model gains nothing from more, and on a busy 2-core machine
+    # oversubscribed OpenMP threads made each training step ~8x slower.
+    env["OMP_NUM_THREADS"] = "1"
     env.setdefault("MUJOCO_GL", "egl")
     return subprocess.run(
         [sys.executable, str(REPO / "train.py"), *args],
@@ -137,6 +140,17 @@ class TinySmolVLARun:
     checkpoint: Path  # output_dir/checkpoints/last/pretrained_model
     losses: list[float]  # the training loss at every log step, in order
     log: str  # train.py's output
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Run a test with one intra-op torch thread (tiny models on a busy small CPU run faster so)."""
+    import torch
+
+    saved = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(saved)
 
 
 @pytest.fixture(scope="session")

@@ -18,6 +18,8 @@ from anywherevla.policies.smolvla import (
 )
 from anywherevla.policies.tiny_vlm import IMAGE_TOKENS, TinyVLMSize, build_tiny_vlm, tiny_smolvla_config
 
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
 TASK = "Pick up the bottle and place it in the blue box"
 
 
@@ -50,7 +52,7 @@ def test_tiny_vlm_folder_loads_offline_as_a_smolvlm(tiny_vlm_dir, tmp_path):
 def test_train_py_lowers_the_loss_and_writes_a_checkpoint(tiny_smolvla_run):
     run = tiny_smolvla_run
     losses = run.losses
-    assert len(losses) == 6, run.log[-3000:]  # 30 steps, logged every 5
+    assert len(losses) == 4, run.log[-3000:]  # 20 steps, logged every 5
     half = len(losses) // 2
     assert np.mean(losses[half:]) < 0.9 * np.mean(losses[:half]), losses
     assert losses[-1] < losses[0]
@@ -65,7 +67,7 @@ def test_train_py_lowers_the_loss_and_writes_a_checkpoint(tiny_smolvla_run):
     assert trained["optimizer"]["weight_decay"] == pytest.approx(0.01)
     assert trained["optimizer"]["grad_clip_norm"] == pytest.approx(10.0)
     assert trained["scheduler"]["num_warmup_steps"] == 3
-    assert trained["scheduler"]["num_decay_steps"] == 30
+    assert trained["scheduler"]["num_decay_steps"] == 20
 
 
 def test_checkpoint_loads_back_with_its_processors(tiny_smolvla_run):

@@ -28,6 +28,8 @@ from anywherevla.policies.smolvla import (
 )
 from anywherevla.policies.tiny_vlm import tiny_smolvla_cli_args, tiny_smolvla_config
 
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
 REPO_ID = "local/hermesbot_tiny"
 PAPER = {"batch": 16, "lr": 1e-4, "weight_decay": 0.01, "warmup": 100, "clip": 10.0}
 DECAY_LR = 2.5e-6  # SmolVLA's and the authors' final rate, the recipe's default

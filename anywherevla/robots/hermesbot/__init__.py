@@ -2,7 +2,16 @@
 ``hermesbot_teleop`` (SO-101 leader arm plus base keys) and the ``pattern`` test camera."""
 
 from anywherevla.robots.hermesbot.config_hermesbot import HermesBotConfig
+from anywherevla.robots.hermesbot.config_hermesbot_teleop import HermesBotTeleopConfig
 from anywherevla.robots.hermesbot.hermesbot import HermesBot
+from anywherevla.robots.hermesbot.hermesbot_teleop import HermesBotTeleop
 from anywherevla.robots.hermesbot.pattern_camera import PatternCamera, PatternCameraConfig
 
-__all__ = ["HermesBot", "HermesBotConfig", "PatternCamera", "PatternCameraConfig"]
+__all__ = [
+    "HermesBot",
+    "HermesBotConfig",
+    "HermesBotTeleop",
+    "HermesBotTeleopConfig",
+    "PatternCamera",
+    "PatternCameraConfig",
+]

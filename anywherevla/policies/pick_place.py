@@ -53,7 +53,7 @@ class PickPlaceConfig:
     )
     ik_iterations: int = 300
     # IK accuracy: at the grasp, and at the waypoints the motion only passes through
-    grasp_tolerance_m: float = 0.01
+    grasp_tolerance_m: float = 0.015
     via_tolerance_m: float = 0.025
     # IK initial guesses (degrees), tried in turn after the previous waypoint's solution
     ik_guesses_deg: tuple[dict[str, float], ...] = (

@@ -8,5 +8,12 @@ from anywherevla.sim.config_hermesbot_expert import HermesBotExpertConfig
 from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
 from anywherevla.sim.hermesbot_expert import HermesBotExpert
 from anywherevla.sim.hermesbot_sim import HermesBotSim
+from anywherevla.sim.pickplace_env import HermesBotPickPlaceEnvConfig  # registers env hermesbot_pickplace
 
-__all__ = ["HermesBotExpert", "HermesBotExpertConfig", "HermesBotSim", "HermesBotSimConfig"]
+__all__ = [
+    "HermesBotExpert",
+    "HermesBotExpertConfig",
+    "HermesBotPickPlaceEnvConfig",
+    "HermesBotSim",
+    "HermesBotSimConfig",
+]

@@ -27,6 +27,7 @@ from anywherevla.robots.arm_kinematics import ArmKinematics
 from anywherevla.robots.hermesbot_description import MOTORS, STOW_POSE_DEG
 from anywherevla.sim.config_hermesbot_expert import HermesBotExpertConfig
 from anywherevla.sim.hermesbot_sim import connected_robot
+from anywherevla.sim.pickplace import object_in_box
 
 logger = logging.getLogger(__name__)
 
@@ -76,6 +77,7 @@ class HermesBotExpert(Teleoperator):
         self._finished = False
         self.episodes_done = 0
         self.failures: list[str] = []  # one reason per scene the expert could not plan
+        self.outcomes: list[bool] = []  # per finished episode: the object ended in the box (truth)
 
     @cached_property
     def action_features(self) -> dict[str, type]:
@@ -137,12 +139,25 @@ class HermesBotExpert(Teleoperator):
         if over and _RECORD_EVENTS is not None:
             self._finished = True
             self.episodes_done += 1
+            self.outcomes.append(bool(object_in_box(robot.simulation, robot.pickplace.target_index)))
+            logger.info(
+                "expert episode %d (scene seed %d): object in the box: %s (%d/%d so far)",
+                self.episodes_done,
+                robot.pickplace.seed,
+                self.outcomes[-1],
+                sum(self.outcomes),
+                len(self.outcomes),
+            )
             self._signal_episode_end()
         return self._action(robot, targets)
 
     def disconnect(self) -> None:
         if not self._connected:
             raise DeviceNotConnectedError(f"{self} is not connected.")
+        if self.outcomes:
+            logger.info(
+                "expert: the object ended in the box in %d of %d episodes", sum(self.outcomes), len(self.outcomes)
+            )
         self._connected = False
         self._robot = None
 

@@ -54,7 +54,7 @@ def test_expert_puts_the_object_in_the_box_and_ends_its_episodes(pickplace_robot
             events["exit_early"] = False
         assert outcomes == [True, True]
         assert seeds[0] != seeds[1] and robot.episode == 2
-        assert expert.episodes_done == 2 and not expert.failures
+        assert expert.episodes_done == 2 and not expert.failures and expert.outcomes == [True, True]
     finally:
         bind_record_events(None)
         expert.disconnect()

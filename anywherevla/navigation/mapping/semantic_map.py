@@ -69,8 +69,9 @@ class SemanticMapConfig:
     # Points are grouped on this grid, with their counts as DBSCAN sample weights, before clustering:
     # identical to clustering every point up to this quantisation, and fast on dense stacks of points.
     clustering_grid_m: float = 0.02
-    # Points this close to the robot's centre are its own deck, arm or place box, not the world
-    self_filter_radius_m: float = 0.40
+    # Points this close to the robot's centre are its own deck, stowed arm or place box, not the world:
+    # the 0.26 m deck plus a margin. An object on a table at an approach pose lies 0.34 m or more away.
+    self_filter_radius_m: float = 0.30
     # An object needs points from this many frames (a single false detection never becomes an object)
     min_views: int = 3
     # An object closer than this to an object of another class seen this many times more often is the

@@ -1,0 +1,73 @@
+"""The scripted grasp policy works from perception alone: the semantic map's estimate, refined with depth."""
+
+import numpy as np
+import pytest
+
+from anywherevla.navigation.localization import make_pose_source
+from anywherevla.navigation.mapping.mapper import Mapper
+from anywherevla.policies.pick_place import base_frame
+from anywherevla.policies.scripted import ScriptedGraspPolicy
+from anywherevla.policies.smolvla import run_policy
+from anywherevla.sim import HermesBotSim, HermesBotSimConfig
+from anywherevla.sim.detector import SimulatedDetector
+from anywherevla.sim.pickplace import object_in_box
+
+
+def _look(robot, target_class, seconds=2.0):
+    mapper = Mapper(robot, SimulatedDetector(robot.simulation), make_pose_source("sim_truth", robot), [target_class])
+    end = robot.clock.now() + seconds
+    while robot.clock.now() < end:
+        mapper.step()
+        robot.clock.sleep(0.1)
+    mapper.semantic_map.aggregate()
+    return mapper.semantic_map.best(target_class), mapper.pose
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_scripted_policy_picks_and_places_from_the_map_estimate(seed):
+    robot = HermesBotSim(
+        HermesBotSimConfig(world="apartment", seed=seed, scene="pickplace", use_base=False, camera_names=[])
+    )
+    robot.connect()
+    try:
+        sim, scene = robot.simulation, robot.pickplace
+        obj, pose = _look(robot, "bottle")
+        assert obj is not None
+        estimate = base_frame(obj.centroid, pose)
+        policy = ScriptedGraspPolicy(robot, SimulatedDetector(sim))
+        refinement = policy.prepare("bottle", estimate)
+        truth = base_frame(sim.object_positions()[scene.target_index], sim.true_pose())  # test's check only
+        assert refinement.used_depth and refinement.num_points >= 25
+        assert np.linalg.norm(refinement.refined_base - truth) < np.linalg.norm(estimate - truth)
+        assert np.linalg.norm(refinement.refined_base - truth) < 0.04
+        assert not policy.done
+        run = run_policy(
+            robot, policy, "Pick up the bottle and place it in the blue box", should_stop=lambda _: policy.done
+        )
+        assert run.stopped_early and policy.done and policy.grasp_detected
+        assert object_in_box(sim, scene.target_index)
+        assert sim.collision_steps == 0
+    finally:
+        robot.disconnect()
+
+
+def test_no_detection_keeps_the_estimate_and_says_why():
+    robot = HermesBotSim(
+        HermesBotSimConfig(world="apartment", seed=0, scene="pickplace", use_base=False, camera_names=[])
+    )
+    robot.connect()
+    try:
+
+        class Blind:
+            def detect(self, rgb, class_names):
+                return []
+
+        policy = ScriptedGraspPolicy(robot, Blind())
+        estimate = np.array([0.45, 0.0, 0.86])
+        refinement = policy.prepare("bottle", estimate)
+        assert not refinement.used_depth and "no bottle detected" in refinement.reason
+        assert np.allclose(refinement.refined_base, estimate)
+        with pytest.raises(RuntimeError, match="prepare"):
+            ScriptedGraspPolicy(robot, Blind()).step({}, "task")
+    finally:
+        robot.disconnect()

@@ -83,6 +83,15 @@ class Servo:
         self.position = float(steps + self.homing_offset)
 
 
+def _answer_promptly() -> None:
+    """Schedule this device process ahead of the test's busy processes where allowed (real servos answer
+    within microseconds; a starved emulator would miss the bus's reply window)."""
+    try:
+        os.nice(-10)
+    except OSError:
+        pass
+
+
 def _checksum(body) -> int:
     return (~sum(body)) & 0xFF
 
@@ -142,6 +151,7 @@ class FeetechBus:
 
     # ----- the child process --------------------------------------------------------------------------
     def _serve(self, conn) -> None:
+        _answer_promptly()
         self.servos = {i: Servo(i, self._initial_positions.get(i, 2048)) for i in self.ids}
         self.bad_packets = 0
         self._buffer = bytearray()

@@ -54,6 +54,10 @@ class SerialCable:
         self.plugged.set()
 
     def _pump(self) -> None:
+        try:
+            os.nice(-10)  # a cable copies bytes as they come, however busy the computer
+        except OSError:
+            pass
         peer = {self.a.master: self.b.master, self.b.master: self.a.master}
         while not self._stop.is_set():
             ready, _, _ = select.select(list(peer), [], [], 0.05)

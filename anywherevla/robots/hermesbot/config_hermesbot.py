@@ -127,6 +127,8 @@ class FeetechBaseConfig(BaseDriverConfig):
     motor_model: str = "sts3215"
     # Extra attempts of a bus read or write that got no valid reply (LeRobot's `num_read_retries`).
     num_retries: int = 2
+    # How long to wait for a servo's reply beyond its bytes' wire time (milliseconds; LeRobot's is 50).
+    reply_timeout_ms: float = 50.0
     # Encoder steps per revolution of the servo horn; velocities are in steps per second.
     steps_per_rev: int = 4096
 
@@ -200,6 +202,8 @@ class HermesBotConfig(RobotConfig):
     disable_torque_on_disconnect: bool = True
     # Extra attempts of a failed read of the arm's joints (LeRobot's SO-101 `num_read_retries`).
     num_read_retries: int = 2
+    # How long to wait for a servo's reply beyond its bytes' wire time (milliseconds; LeRobot's is 50).
+    arm_reply_timeout_ms: float = 50.0
     # Include the base velocities `x.vel` (m/s) and `theta.vel` (deg/s) in observations and actions.
     # The paper's manipulation data set is arm-only: state (6,) and action (6,).
     use_base: bool = True

@@ -39,6 +39,8 @@ class HermesBotTeleopConfig(TeleoperatorConfig):
     use_degrees: bool = True
     # Extra attempts of a failed read of the leader's joints.
     num_read_retries: int = 2
+    # How long to wait for a servo's reply beyond its bytes' wire time (milliseconds; LeRobot's is 50).
+    reply_timeout_ms: float = 50.0
     # Also give base velocities `x.vel` (m/s) and `theta.vel` (deg/s); must match the robot's `use_base`.
     use_base: bool = True
     keys: BaseKeysConfig = field(default_factory=BaseKeysConfig)

@@ -15,6 +15,7 @@ from lerobot.motors.feetech import FeetechMotorsBus, OperatingMode
 
 from anywherevla.robots.hermesbot.base import BaseDriver, BaseLinkError, WheelState
 from anywherevla.robots.hermesbot.config_hermesbot import FeetechBaseConfig
+from anywherevla.robots.hermesbot.feetech_timeout import set_reply_timeout
 
 WHEELS = ("left_wheel", "right_wheel")
 # The SDK raises IndexError on a truncated reply.
@@ -38,7 +39,9 @@ class FeetechBase(BaseDriver):
             "left_wheel": Motor(c.left_id, c.motor_model, MotorNormMode.RANGE_M100_100),
             "right_wheel": Motor(c.right_id, c.motor_model, MotorNormMode.RANGE_M100_100),
         }
-        return FeetechMotorsBus(port=c.port, motors=motors)
+        bus = FeetechMotorsBus(port=c.port, motors=motors)
+        set_reply_timeout(bus, c.reply_timeout_ms)
+        return bus
 
     def _open(self) -> None:
         try:

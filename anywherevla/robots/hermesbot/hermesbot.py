@@ -33,6 +33,7 @@ from anywherevla.robots.hermesbot.config_hermesbot import (
     HermesBotConfig,
     ModbusBaseConfig,
 )
+from anywherevla.robots.hermesbot.feetech_timeout import set_reply_timeout
 from anywherevla.robots.hermesbot.vlp16 import VLP16, TimedLidarScan, mounting_transform
 from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.robots.interface import CameraFrame, Pose2D, WallClock
@@ -76,6 +77,7 @@ class HermesBot(Robot):
                 num_read_retries=config.num_read_retries,
             )
         )
+        set_reply_timeout(self.arm.bus, config.arm_reply_timeout_ms)
         self.base: BaseDriver | None = make_base_driver(config.base, self.clock) if config.base else None
         self.lidar: VLP16 | None = VLP16(config.lidar, self.clock) if config.lidar else None
         self.cameras: dict[str, Camera] = make_cameras_from_configs(config.cameras)

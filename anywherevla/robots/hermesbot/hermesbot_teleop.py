@@ -22,6 +22,7 @@ from lerobot.utils.import_utils import _pygame_available, _pynput_available
 from lerobot.utils.keyboard_input import pynput_can_capture
 
 from anywherevla.robots.hermesbot.config_hermesbot_teleop import BaseKeysConfig, HermesBotTeleopConfig
+from anywherevla.robots.hermesbot.feetech_timeout import set_reply_timeout
 from anywherevla.robots.hermesbot_description import MOTORS
 
 logger = logging.getLogger(__name__)
@@ -138,6 +139,7 @@ class HermesBotTeleop(Teleoperator):
                 num_read_retries=config.num_read_retries,
             )
         )
+        set_reply_timeout(self.leader.bus, config.reply_timeout_ms)
         self.keys = BaseKeys(config.keys)
         self.gamepad = Gamepad(config.gamepad_deadzone)
         self.speed_level = config.initial_speed_level

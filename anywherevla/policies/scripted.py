@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from anywherevla.perception.camera import backproject
+from anywherevla.perception.close_look import object_points_near
 from anywherevla.perception.detection import Detector
 from anywherevla.policies.pick_place import JointTrajectory, PickPlaceConfig, plan_pick_place
 from anywherevla.robots.arm_kinematics import ArmKinematics
@@ -124,18 +124,12 @@ class ScriptedGraspPolicy:
         detections = self.detector.detect(frame.rgb, [target_class])
         if not detections:
             return Refinement(estimate, estimate, False, f"no {target_class} detected at close range")
-        best, best_points = None, None
-        for det in detections:
-            points, _ = backproject(frame.depth_m, frame.intrinsics, 1, det.box_xyxy, c.depth_min_m, c.depth_max_m)
-            if len(points) == 0:
-                continue
-            points = points @ frame.camera_to_base[:3, :3].T + frame.camera_to_base[:3, 3]
-            near = points[np.linalg.norm(points - estimate, axis=1) <= c.refine_search_radius_m]
-            if best_points is None or len(near) > len(best_points):
-                best, best_points = det, near
-        if best is None or len(best_points) < c.refine_min_points:
-            n = 0 if best_points is None else len(best_points)
-            return Refinement(estimate, estimate, False, f"{n} depth points near the estimate", n)
+        _, points = object_points_near(
+            frame, detections, estimate, c.refine_search_radius_m, c.depth_min_m, c.depth_max_m
+        )
+        if len(points) < c.refine_min_points:
+            return Refinement(estimate, estimate, False, f"{len(points)} depth points near the estimate", len(points))
+        best_points = points
         refined = self._center_from_surface(best_points, frame.camera_to_base[:3, 3])
         shift = float(np.linalg.norm(refined - estimate))
         if shift > c.refine_max_shift_m:

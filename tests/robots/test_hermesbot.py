@@ -2,6 +2,7 @@
 Modbus base (against pymodbus' RTU server), the VLP-16 receiver and test-pattern cameras."""
 
 import math
+import socket
 import time
 
 import numpy as np
@@ -19,6 +20,7 @@ from tests.robots.feetech_peer import GOAL_POS, TORQUE
 from tests.robots.modbus_peer import GEAR_RATIO, ModbusControllers
 from tests.robots.serial_link import SerialCable
 from tests.robots.so101_rig import SO101_IDS, calibrated_arm, degrees_to_steps
+from tests.robots.vlp16_packets import Room, packet_stream
 
 
 def pattern(width=640, height=480):
@@ -138,3 +140,42 @@ def test_arm_only_features_and_a_missing_bus_fails_cleanly(rig):
         broken.connect()
     assert not broken.is_connected
     assert arm.query("byte", SO101_IDS["gripper"], TORQUE) == 0, "the arm was left with torque on"
+
+
+def test_lidar_and_navigation_camera(rig):
+    tmp_path, arm, base, cable = rig
+    nav = PatternCameraConfig(fps=15, width=64, height=48, use_depth=True, depth_m=2.0)
+    config = robot_config(
+        tmp_path,
+        arm.port,
+        cable.robot_end,
+        lidar=VLP16Config(host="127.0.0.1", port=0, sensor_ip="127.0.0.1"),
+        nav_camera=nav,
+        nav_camera_intrinsics_px=(50.0, 50.0, 32.0, 24.0),
+    )
+    robot = HermesBot(config)
+    robot.connect()
+    try:
+        frame = robot.read_nav_camera()
+        assert frame.rgb.shape == (48, 64, 3) and frame.depth_m.shape == (48, 64)
+        assert np.allclose(frame.depth_m, 2.0)
+        assert np.allclose(frame.intrinsics, [[50, 0, 32], [0, 50, 24], [0, 0, 1]])
+        # The optical axis (z) looks forward and 25 degrees down; image x is the robot's right.
+        z_axis, x_axis = frame.camera_to_base[:3, 2], frame.camera_to_base[:3, 0]
+        assert np.allclose(z_axis, [math.cos(math.radians(25)), 0, -math.sin(math.radians(25))])
+        assert np.allclose(x_axis, [0, -1, 0])
+        assert np.allclose(frame.camera_to_base[:3, 3], config.nav_camera_xyz_m)
+        assert robot.read_nav_camera().seq == frame.seq + 1
+
+        stream = packet_stream(Room(), 300.0, n_packets=110, start_time_us=0)
+        sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        for k, (packet, _) in enumerate(stream):
+            sender.sendto(packet, robot.lidar.address)
+            if k % 10 == 0:
+                time.sleep(0.01)
+        sender.close()
+        scan = robot.read_scan()
+        assert len(scan) > 20000 and scan.ring.max() == 15
+        assert np.allclose(scan.lidar_to_base[:3, 3], config.lidar.xyz_m)
+    finally:
+        robot.disconnect()

@@ -33,6 +33,7 @@ from anywherevla.robots.hermesbot.config_hermesbot import (
     HermesBotConfig,
     ModbusBaseConfig,
 )
+from anywherevla.robots.hermesbot.depth_alignment import DepthToColor, realsense_depth_to_color
 from anywherevla.robots.hermesbot.feetech_timeout import set_reply_timeout
 from anywherevla.robots.hermesbot.vlp16 import VLP16, TimedLidarScan, mounting_transform
 from anywherevla.robots.hermesbot_description import MOTORS
@@ -85,6 +86,7 @@ class HermesBot(Robot):
             make_cameras_from_configs({"nav": config.nav_camera})["nav"] if config.nav_camera else None
         )
         self._nav_intrinsics: np.ndarray | None = None
+        self._nav_alignment: DepthToColor | None = None  # RealSense: its depth onto its colour pixels
         self._nav_seq = 0
         self._camera_to_base = mounting_transform(config.nav_camera_xyz_m, config.nav_camera_rpy_deg)
         self._camera_to_base[:3, :3] = self._camera_to_base[:3, :3] @ BODY_TO_OPTICAL
@@ -130,6 +132,9 @@ class HermesBot(Robot):
             if self.nav_camera is not None:
                 self.nav_camera.connect()
                 self._nav_intrinsics = self._nav_camera_intrinsics()
+                profile = getattr(self.nav_camera, "rs_profile", None)
+                if profile is not None:
+                    self._nav_alignment = realsense_depth_to_color(profile)
         except BaseException:
             self._disconnect_parts()
             raise
@@ -205,15 +210,18 @@ class HermesBot(Robot):
 
     @check_if_not_connected
     def read_nav_camera(self) -> CameraFrame:
-        """The navigation camera's RGB-D frame; depth in metres, 0 where it has no reading."""
+        """The navigation camera's RGB-D frame; depth in metres on the colour image's pixels (a RealSense's
+        depth re-projected there), 0 where it has no reading."""
         if self.nav_camera is None:
             raise RuntimeError(f"{self} has no navigation camera configured (robot.nav_camera)")
         rgb = self.nav_camera.read_latest()
-        depth_mm = self.nav_camera.read_latest_depth()
+        depth_m = self.nav_camera.read_latest_depth()[..., 0].astype(np.float32) / 1000.0
+        if self._nav_alignment is not None:
+            depth_m = self._nav_alignment.align(depth_m)
         self._nav_seq += 1
         return CameraFrame(
             rgb=rgb,
-            depth_m=depth_mm[..., 0].astype(np.float32) / 1000.0,
+            depth_m=depth_m,
             intrinsics=self._nav_intrinsics,
             camera_to_base=self._camera_to_base.copy(),
             stamp_s=self.clock.now(),

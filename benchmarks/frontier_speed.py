@@ -12,12 +12,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 from pathlib import Path
 
-import numpy as np
-
-from anywherevla.eval.timing import latency_stats  # noqa: E402
+from anywherevla.eval.bench import frontier_selection_samples, lab_frontier_grid
+from anywherevla.eval.timing import latency_stats
 
 
 def main() -> None:
@@ -27,40 +25,15 @@ def main() -> None:
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    from anywherevla.navigation.exploration.frontiers import FrontierConfig, select_frontier_goal
-    from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
-    from anywherevla.navigation.motion.costmap import Costmap
-    from anywherevla.navigation.motion.planner import GlobalPlanner
-    from anywherevla.sim.ground_truth import floor_grid
-    from anywherevla.sim.world import load_world
-
-    world = load_world("lab")
-    floor, centers = floor_grid(world, 0.08)
-    occupancy = np.where(floor, FREE, OCCUPIED).astype(np.int8)
-    seen = (centers[..., 1] < 12.0) & (centers[..., 0] < 14.0)  # workshop and north corridor
-    lo = world.bounds()[0]
-    grid = GridSnapshot(occupancy, np.full(floor.shape, 0.5, np.float32), seen, (float(lo[0]), float(lo[1])), 0.08)
-    robot = np.array(world.robot.xy)
-    config = FrontierConfig(exploration_radius_m=10.0)
-    planner = GlobalPlanner()
+    grid, robot, config = lab_frontier_grid()
     results = {}
-    samples = []
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        selection = select_frontier_goal(grid, robot, robot, config)
-        samples.append(time.perf_counter() - t)
+    samples, selection = frontier_selection_samples(grid, robot, config, args.repeats, path_checks=False)
     results["frontier_selection_no_path_check"] = {
         **latency_stats(samples),
         "candidates": len(selection.candidates),
         "target_ms": 20,
     }
-    samples = []
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        costmap = Costmap.from_snapshot(grid, include_xy=robot)
-        field = planner.distance_field(costmap, robot)
-        selection = select_frontier_goal(grid, robot, robot, config, path_check=field.reachable)
-        samples.append(time.perf_counter() - t)
+    samples, selection = frontier_selection_samples(grid, robot, config, args.repeats, path_checks=True)
     results["frontier_selection_with_path_checks"] = {
         **latency_stats(samples),
         "candidates": len(selection.candidates),

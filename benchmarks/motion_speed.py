@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
-import time
 from pathlib import Path
 
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -25,47 +23,14 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
+from anywherevla.eval.bench import (  # noqa: E402
+    across_map,
+    cold_plan_samples,
+    follower_samples,
+    timed,
+    world_snapshot,
+)
 from anywherevla.eval.timing import latency_stats  # noqa: E402
-
-# The mapping grids' extent beyond what the robot has seen: clearing range + growth margin (grids.py).
-GRID_PADDING_M = 12.0 + 4.0
-
-
-def timed(fn, repeats: int) -> tuple[list[float], object]:
-    out = fn()  # warm-up
-    samples = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        samples.append(time.perf_counter() - t)
-    return samples, out
-
-
-def world_snapshot(world, resolution_m: float = 0.08):
-    """A GridSnapshot of the world file: walls and furniture occupied, rooms free, the rest unknown."""
-    from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot
-
-    lo, hi = world.bounds()
-    lo, hi = lo - GRID_PADDING_M, hi + GRID_PADDING_M
-    shape = tuple(np.ceil((hi - lo) / resolution_m).astype(int)[::-1])
-    ys, xs = (np.indices(shape) + 0.5) * resolution_m
-    xs, ys = xs + lo[0], ys + lo[1]
-    occupancy = np.full(shape, UNKNOWN, dtype=np.int8)
-    for room in world.rooms:
-        inside = (xs >= room.min[0]) & (xs <= room.max[0]) & (ys >= room.min[1]) & (ys <= room.max[1])
-        occupancy[inside] = FREE
-    for wall in world.walls():
-        c, h = wall.box()
-        occupancy[(np.abs(xs - c[0]) <= h[0] + resolution_m / 2) & (np.abs(ys - c[1]) <= h[1] + resolution_m / 2)] = (
-            OCCUPIED
-        )
-    for f in world.furniture:
-        yaw = math.radians(f.yaw_deg)
-        lx = (xs - f.center[0]) * math.cos(yaw) + (ys - f.center[1]) * math.sin(yaw)
-        ly = -(xs - f.center[0]) * math.sin(yaw) + (ys - f.center[1]) * math.cos(yaw)
-        occupancy[(np.abs(lx) <= f.size_m[0] / 2) & (np.abs(ly) <= f.size_m[1] / 2)] = OCCUPIED
-    probability = np.where(occupancy == OCCUPIED, 0.9, np.where(occupancy == FREE, 0.2, 0.5)).astype(np.float32)
-    return GridSnapshot(occupancy, probability, np.zeros(shape, bool), (float(lo[0]), float(lo[1])), resolution_m)
 
 
 def main() -> None:
@@ -77,13 +42,11 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
 
-    from anywherevla.navigation.motion import Costmap, GlobalPlanner, RegulatedPurePursuit
-    from anywherevla.robots.interface import Pose2D
+    from anywherevla.navigation.motion import Costmap, GlobalPlanner
     from anywherevla.sim.world import load_world
 
     world = load_world(args.world)
     snap = world_snapshot(world)
-    lo, hi = world.bounds()
     planner = GlobalPlanner()
     results: dict[str, dict] = {}
 
@@ -94,16 +57,8 @@ def main() -> None:
         "costmap_cells": int(costmap.cost.size),
     }
 
-    # across the map: the two free cells farthest apart by straight line, from the far corners inward
-    free = np.argwhere(~costmap.lethal & costmap.known)
-    xy = costmap.cell_to_world(free)
-    start = xy[np.argmin(np.linalg.norm(xy - lo, axis=1))]
-    goal = xy[np.argmin(np.linalg.norm(xy - hi, axis=1))]
-
-    def cold_plan():  # as on a new map: the search graph is built as well (a planner caches one per costmap)
-        return GlobalPlanner().plan(costmap, start, goal)
-
-    samples, plan = timed(cold_plan, args.repeats)
+    start, goal = across_map(costmap, world)
+    samples, plan = cold_plan_samples(costmap, start, goal, args.repeats)
     if not plan.ok:
         raise SystemExit(f"benchmark set-up: no plan across the map ({plan.reason})")
     results["global_plan_across_map"] = {
@@ -120,24 +75,14 @@ def main() -> None:
 
     samples, field = timed(cold_field, args.repeats)
     results["distance_field_from_start"] = latency_stats(samples)
+    xy = costmap.cell_to_world(np.argwhere(~costmap.lethal & costmap.known))  # free cells
     rng = np.random.default_rng(0)
     candidates = xy[rng.choice(len(xy), size=15, replace=False)]
     samples, lengths = timed(lambda: field.path_lengths_m(candidates), args.repeats)
     results["path_lengths_15_candidates"] = {**latency_stats(samples), "reachable": int(np.isfinite(lengths).sum())}
 
-    follower = RegulatedPurePursuit()
     path = plan.path
-    poses = [
-        Pose2D(float(p[0]) + 0.03, float(p[1]) - 0.02, math.atan2(*(q - p)[::-1]))
-        for p, q in zip(path[:-10:7], path[10::7], strict=False)
-    ]
-    samples = []
-    for _ in range(max(1, args.repeats // 10)):
-        follower.reset()
-        for pose in poses:
-            t = time.perf_counter()
-            follower.step(pose, path, costmap)
-            samples.append(time.perf_counter() - t)
+    samples = follower_samples(path, costmap, args.repeats // 10)
     results["follower_step"] = {**latency_stats(samples), "target_ms": 1, "path_points": len(path)}
 
     print(

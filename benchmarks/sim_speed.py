@@ -20,6 +20,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "TBB_N
     os.environ.setdefault(var, "1")
 
 
+from anywherevla.eval.bench import lidar_scan_samples  # noqa: E402
 from anywherevla.eval.timing import latency_stats  # noqa: E402
 
 
@@ -39,12 +40,7 @@ def main() -> None:
     sim.render("wrist")  # create the GL context outside the timings
     results: dict[str, dict] = {}
 
-    samples = []
-    for _ in range(args.repeats):
-        sim._scan_cache = None
-        t = time.perf_counter()
-        scan = sim.scan()
-        samples.append(time.perf_counter() - t)
+    samples, scan = lidar_scan_samples(sim, args.repeats)
     results["lidar_scan"] = {**latency_stats(samples), "points": len(scan), "target_ms": 10}
 
     for camera in ("wrist", "base", "third_person", "nav"):

@@ -38,6 +38,26 @@ def build_parser() -> argparse.ArgumentParser:
         "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
     )
     parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
+
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
+    run.add_argument(
+        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
+    )
+    run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
+    run.add_argument(
+        "--radius", type=_positive_float, default=5.0, help="exploration radius R_e in metres (default: 5)"
+    )
+    run.add_argument(
+        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
+    )
+    run.add_argument("--out", default="outputs/run", help="output folder for report.json and map.png")
+    run.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
+    run.add_argument("--quiet", action="store_true", help="no live progress, only the report")
+    bench = sub.add_parser("bench", help="time every module on one core, beside the paper's figures")
+    bench.add_argument("--out", default="outputs/bench.json", help="JSON report (default: outputs/bench.json)")
+    bench.add_argument("--repetitions", type=int, default=30, help="samples per module (default: 30)")
+    bench.add_argument("--quick", action="store_true", help="a short mission loop (4 simulated s, not 20)")
     return parser
 
 
@@ -98,6 +118,69 @@ def _cmd_parse(args) -> int:
     return EXIT_OK
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of metres, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
+
+
+def _cmd_run(args) -> int:
+    from pathlib import Path
+
+    from anywherevla.eval.episode import open_session, run_instruction
+    from anywherevla.mission.progress import ProgressDisplay
+    from anywherevla.sim.world import load_world
+    from anywherevla.task import TaskParseError, parse_instruction
+
+    world = load_world(args.world)  # a bad world is refused before anything starts
+    try:
+        graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])
+    except TaskParseError as err:
+        print(f"anywherevla: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if args.policy != "scripted" and not Path(args.policy).is_dir():
+        print(
+            f"anywherevla: --policy {args.policy!r} is neither 'scripted' nor a checkpoint folder "
+            "(e.g. outputs/train/checkpoints/last/pretrained_model)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
+    progress = ProgressDisplay(f"{world.name} seed {args.seed}", enabled=not args.quiet)
+    with progress:
+        session = open_session(
+            args.world, args.seed, args.radius, args.policy, pose_source=args.pose_source, progress=progress
+        )
+        try:
+            report = run_instruction(session, graph, Path(args.out))
+        finally:
+            session.close()
+    summary = {k: report[k] for k in ("success", "time_s", "wall_s", "failure", "modules", "collisions")}
+    print(json.dumps(summary, indent=2))
+    print(f"wrote {Path(args.out) / 'report.json'} and {Path(args.out) / 'map.png'}", file=sys.stderr)
+    return EXIT_OK if report["success"] else EXIT_NOT_ACHIEVED
+
+
+def _cmd_bench(args) -> int:
+    from pathlib import Path
+
+    from anywherevla.eval.bench import print_table, run_bench
+
+    if args.repetitions < 1:
+        print(f"anywherevla: --repetitions must be >= 1, got {args.repetitions}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    report = run_bench(repetitions=args.repetitions, quick=args.quick)
+    print_table(report)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(report, indent=2))
+    print(f"wrote {out}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -105,7 +188,13 @@ def main(argv: list[str] | None = None) -> int:
     from anywherevla.sim.world import WorldError
 
     try:
-        return {"worlds": _cmd_worlds, "tour": _cmd_tour, "parse": _cmd_parse}[args.command](args)
+        return {
+            "worlds": _cmd_worlds,
+            "tour": _cmd_tour,
+            "parse": _cmd_parse,
+            "run": _cmd_run,
+            "bench": _cmd_bench,
+        }[args.command](args)
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -7,10 +7,11 @@ navigation camera, pose), so it runs unchanged on the real robot and in the simu
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from anywherevla.navigation.mapping.grids import GridConfig, GridSnapshot, NavigationGrids
-from anywherevla.navigation.mapping.semantic_map import SemanticFrame, SemanticMap, SemanticMapConfig
+from anywherevla.navigation.mapping.semantic_map import SemanticFrame, SemanticMap, SemanticMapConfig, normalize_class
 from anywherevla.perception.detection import Detector
 from anywherevla.robots.interface import Pose2D
 
@@ -38,6 +39,16 @@ class Mapper:
         self._last_scan_seq = -1
         self._last_camera_s = float("-inf")
         self.stats: Counter[str] = Counter()
+        # Called with the mapper after every step that used a new scan (progress displays, evaluation).
+        self.listeners: list[Callable[[Mapper], None]] = []
+
+    def add_classes(self, names) -> None:
+        """Also look for these free-text names (a new command's target and references)."""
+        for name in names:
+            if name not in self.classes:
+                self.classes.append(name)
+            if self.semantic_map.classes is not None:
+                self.semantic_map.classes.add(normalize_class(name))
 
     def step(self) -> bool:
         """Integrate what is new since the last call; True when a new scan was used."""
@@ -60,6 +71,8 @@ class Mapper:
             camera_to_world = self.pose.as_matrix() @ camera.camera_to_base
             self.grids.update_depth(camera.depth_m, camera.intrinsics, camera_to_world, (self.pose.x, self.pose.y))
             self.grids.update_camera(camera_to_world)
+        for listener in self.listeners:
+            listener(self)
         return True
 
     def snapshot(self) -> GridSnapshot:

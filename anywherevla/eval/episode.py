@@ -1,0 +1,255 @@
+"""One mission in the simulator, judged against the simulator's truth: what `anywherevla run` does.
+
+The mission itself (anywherevla.mission) sees only the robot interface. This module builds the simulated
+session around it (world, robot, simulated detector, localisation, policy), watches the true pose while it
+runs, and afterwards compares what the robot believed with the truth: where the target really is, whether
+it ended in the blue box, whether the robot came back. The per-module success flags are those of the
+paper's table (see :data:`MODULE_DEFINITIONS`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from anywherevla.mission.map_picture import draw_mission_map
+from anywherevla.mission.mission import Mission, MissionConfig
+from anywherevla.mission.progress import ProgressDisplay
+from anywherevla.task import NamedRoom, TaskGraph
+
+MODULE_DEFINITIONS = {
+    "slam": "the localisation error stayed under 0.2 m for the whole episode",
+    "exploration": "the target was found, and it lies within R_e of where the command was given",
+    "navigation": "the approach pose was reached",
+    "detection": "the target was detected with the right class within 0.3 m of its true position",
+    "manipulation": "the object ended inside the blue box",
+}
+SLAM_MAX_ERROR_M = 0.2
+DETECTION_MAX_ERROR_M = 0.3
+RETURN_TOLERANCE_M = 0.5
+
+
+@dataclass
+class SimSession:
+    """A simulated robot with its mission, kept across commands (the map carries over)."""
+
+    world: str
+    seed: int
+    radius_m: float
+    robot: object
+    mission: Mission
+    pose_errors_m: list[float] = field(default_factory=list)
+
+    def close(self) -> None:
+        if self.robot.is_connected:
+            self.robot.disconnect()
+
+
+def open_session(
+    world: str = "apartment",
+    seed: int = 0,
+    radius_m: float = 5.0,
+    policy: str = "scripted",
+    pose_source: str = "kiss_icp+wheel",
+    config: MissionConfig | None = None,
+    progress: ProgressDisplay | None = None,
+) -> SimSession:
+    """Connect a simulated HermesBot in ``world`` (objects placed by ``seed`` within ``radius_m``) and its mission."""
+    from anywherevla.navigation.localization import make_pose_source
+    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
+    from anywherevla.sim import HermesBotSim, HermesBotSimConfig
+    from anywherevla.sim.detector import SimulatedDetector
+    from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
+
+    scripted = policy == "scripted"
+    if not scripted and not Path(policy).exists():
+        raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
+    cameras = [] if scripted else ["wrist", "base", "third_person"]
+    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
+    robot.connect()
+    sim = robot.simulation
+    mapper = Mapper(robot, SimulatedDetector(sim), make_pose_source(pose_source, robot), [], MapperConfig())
+
+    if scripted:
+        from anywherevla.policies.scripted import ScriptedGraspPolicy
+
+        def policy_factory(r):
+            return ScriptedGraspPolicy(r, mapper.detector)
+    else:
+        from anywherevla.policies.smolvla import LeRobotPolicyRunner
+
+        runner = LeRobotPolicyRunner.for_robot(policy, robot)
+
+        def policy_factory(r):
+            return runner
+
+    config = config or MissionConfig()
+    config.exploration_radius_m = radius_m
+    start = start_pose_in_world(sim)
+    rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
+    session = SimSession(world, seed, radius_m, robot, None)  # type: ignore[arg-type]
+
+    def on_tick(mission: Mission) -> None:
+        believed = odometry_to_world(sim, mission.mapper.pose)
+        true = sim.true_pose()
+        session.pose_errors_m.append(math.hypot(believed.x - true.x, believed.y - true.y))
+        if progress is not None:
+            progress(mission)
+
+    session.mission = Mission(robot, mapper, policy_factory, config, rooms, on_tick=on_tick)
+    return session
+
+
+def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None = None) -> dict:
+    """Run one command in the session and judge it; writes report.json and map.png to ``out_dir``."""
+    from anywherevla.sim.truth_pose import odometry_to_world
+
+    sim = session.robot.simulation
+    true_start = sim.true_pose()
+    collisions_before = sim.collision_steps
+    errors_before = len(session.pose_errors_m)
+    wall = time.perf_counter()
+    report = session.mission.run(graph)
+    wall = time.perf_counter() - wall
+    out = {
+        "instruction": graph.instruction,
+        "task": graph.to_dict(),
+        "world": session.world,
+        "seed": session.seed,
+        "radius_m": session.radius_m,
+        "success": False,
+        "time_s": round(report.time_s, 2),
+        "wall_s": round(wall, 2),
+        "phases": [p.to_dict() for p in report.phases],
+        "target": None,
+        "modules": {},
+        "collisions": sim.collision_steps - collisions_before,
+        "robot_success": report.success,
+        "failure": report.failure_reason,
+    }
+    truth_index, truth_xyz = _truth_target(sim, graph, report, odometry_to_world)
+    estimate_world = None
+    if report.target is not None:
+        p = odometry_to_world(sim, _pose_at(report.target.centroid))
+        estimate_world = np.array([p.x, p.y, report.target.centroid[2]])
+    error = None if (estimate_world is None or truth_xyz is None) else float(np.linalg.norm(estimate_world - truth_xyz))
+    if report.target is not None or truth_xyz is not None:
+        out["target"] = {
+            "class": graph.target.class_name,
+            "estimate_xyz": None if estimate_world is None else [round(float(v), 4) for v in estimate_world],
+            "confidence": None if report.target is None else round(report.target.confidence, 4),
+            "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
+            "error_m": None if error is None else round(error, 4),
+        }
+    out["modules"] = _modules(session, graph, report, truth_xyz, error, errors_before, true_start)
+    out["success"] = _overall(session, graph, out["modules"], true_start)
+    if out_dir is not None:
+        import json
+
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        (out_dir / "report.json").write_text(json.dumps(out, indent=2))
+        draw_mission_map(
+            session.mission, out_dir / "map.png", title=f"{session.world} seed {session.seed}: {graph.instruction}"
+        )
+    return out
+
+
+# ----- truth --------------------------------------------------------------------------------------------
+def _pose_at(xyz):
+    from anywherevla.robots.interface import Pose2D
+
+    return Pose2D(float(xyz[0]), float(xyz[1]), 0.0)
+
+
+def _candidates(sim, graph: TaskGraph) -> list[int]:
+    """Indices of the world's objects that the command's target describes (class, colour, relations)."""
+    world = sim.world
+    spec = graph.target
+    found = []
+    for i, obj in enumerate(world.objects):
+        if obj.cls != spec.class_name or (spec.color and obj.color_name != spec.color):
+            continue
+        ok = True
+        for r in spec.relations:
+            if r.relation == "on" and r.reference_kind == "furniture":
+                ok &= world.furniture_by_name(obj.on).type == r.reference or obj.on == r.reference
+            elif r.relation == "in_room":
+                room = world.room_at(world.object_position(obj)[:2])
+                ok &= room is not None and room.name.replace("_", " ") == r.reference.replace("_", " ")
+        if ok:
+            found.append(i)
+    return found
+
+
+def _truth_target(sim, graph, report, odometry_to_world):
+    candidates = _candidates(sim, graph)
+    if not candidates:
+        return None, None
+    positions = sim.object_positions()
+    if report.target is not None:
+        p = odometry_to_world(sim, _pose_at(report.target.centroid))
+        estimate = np.array([p.x, p.y, report.target.centroid[2]])
+        best = min(candidates, key=lambda i: float(np.linalg.norm(positions[i] - estimate)))
+    else:
+        start = sim.true_pose()
+        best = min(candidates, key=lambda i: float(np.hypot(*(positions[i][:2] - (start.x, start.y)))))
+    # where the object was at the start of the command (the world file's), not where the robot carried it
+    return best, sim.world.object_position(sim.world.objects[best])
+
+
+def _in_box(sim, graph) -> bool:
+    from anywherevla.sim.pickplace import object_in_box
+
+    return any(object_in_box(sim, i) for i in _candidates(sim, graph))
+
+
+def _modules(session, graph, report, truth_xyz, error, errors_before, true_start) -> dict:
+    sim = session.robot.simulation
+    explore = report.phase("explore")
+    approach = report.phase("approach")
+    errors = session.pose_errors_m[errors_before:]
+    within = truth_xyz is not None and math.hypot(truth_xyz[0] - true_start.x, truth_xyz[1] - true_start.y) <= (
+        session.radius_m
+    )
+    modules = {
+        "slam": bool(errors) and max(errors) < SLAM_MAX_ERROR_M,
+        "exploration": bool(explore and explore.success and within),
+        "navigation": bool(approach and approach.success),
+        "detection": bool(
+            report.target is not None
+            and report.target.class_name == graph.target.detector_query
+            and error is not None
+            and error <= DETECTION_MAX_ERROR_M
+        ),
+        "manipulation": bool(graph.has("manipulate") and _in_box(sim, graph)),
+    }
+    modules["max_pose_error_m"] = round(max(errors), 4) if errors else None
+    return modules
+
+
+def _overall(session, graph, modules, true_start) -> bool:
+    sim = session.robot.simulation
+    ok = True
+    if graph.has("manipulate"):
+        ok &= modules["manipulation"]
+    elif graph.has("find"):
+        ok &= modules["detection"]
+    if graph.has("navigate") and graph.final_location.kind == "user":
+        now = sim.true_pose()
+        ok &= math.hypot(now.x - true_start.x, now.y - true_start.y) <= RETURN_TOLERANCE_M
+    return bool(ok)
+
+
+def _room_in_map_frame(room, start) -> NamedRoom:
+    """A world room in the odometry (map) frame, whose origin is the robot's start pose."""
+    c, s = math.cos(start.yaw), math.sin(start.yaw)
+    corners = np.array([[room.min[0], room.min[1]], [room.max[0], room.min[1]], room.max, [room.min[0], room.max[1]]])
+    d = corners - [start.x, start.y]
+    local = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    return NamedRoom(room.name, (float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1])))

@@ -57,7 +57,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time every module on one core, beside the paper's figures")
     bench.add_argument("--out", default="outputs/bench.json", help="JSON report (default: outputs/bench.json)")
     bench.add_argument("--repetitions", type=int, default=30, help="samples per module (default: 30)")
-    bench.add_argument("--quick", action="store_true", help="a short mission loop (4 simulated s, not 20)")
+    bench.add_argument("--quick", action="store_true", help="a short mission loop (3 simulated s, not 30)")
     return parser
 
 

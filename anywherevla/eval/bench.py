@@ -626,7 +626,7 @@ def _bench_smolvla(repeats: int) -> list[BenchRow]:
     ]
 
 
-def _bench_mission(sim_seconds: float) -> list[BenchRow]:
+def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[BenchRow], dict]:
     from anywherevla.navigation.exploration.explorer import Explorer, ExplorerConfig
     from anywherevla.navigation.localization import KissIcpConfig, LocalizationConfig, make_pose_source
     from anywherevla.navigation.mapping.mapper import Mapper
@@ -643,7 +643,12 @@ def _bench_mission(sim_seconds: float) -> list[BenchRow]:
         pose_source = make_pose_source(localization.source, robot, localization)
         detector = SimulatedDetector(sim)
         mapper = Mapper(robot, detector, pose_source, sorted(OBJECT_CLASSES))
-        explorer = Explorer(robot, mapper, Navigator(robot, mapper), ExplorerConfig(max_time_s=sim_seconds))
+        explorer = Explorer(
+            robot,
+            mapper,
+            Navigator(robot, mapper),
+            ExplorerConfig(max_time_s=sim_seconds, initial_turn=initial_turn),
+        )
 
         watch = simulator_stopwatch(sim, detector)
         # SLAM: the pose source's update when it registers a new scan, the ray cast taken out
@@ -661,17 +666,19 @@ def _bench_mission(sim_seconds: float) -> list[BenchRow]:
         # Control cycles: from the end of one physics period to the end of the next
         cycles: list[float] = []
         simulator: list[float] = []
-        mark = {"wall": None, "sim": 0.0}
+        periods: list[float] = []  # simulated seconds of each cycle
+        mark = {"wall": None, "watch": 0.0, "clock": 0.0}
         physics = sim.step  # the stopwatch's wrapper
 
         def step_and_mark(duration_s):
             physics(duration_s)
             now = time.perf_counter()
             if mark["wall"] is not None:
-                in_sim = watch.total_s - mark["sim"]
+                in_sim = watch.total_s - mark["watch"]
                 cycles.append(now - mark["wall"] - in_sim)
                 simulator.append(in_sim)
-            mark["wall"], mark["sim"] = now, watch.total_s
+                periods.append(sim.time_s - mark["clock"])
+            mark["wall"], mark["watch"], mark["clock"] = now, watch.total_s, sim.time_s
 
         sim.step = step_and_mark
         try:
@@ -685,7 +692,18 @@ def _bench_mission(sim_seconds: float) -> list[BenchRow]:
     if not cycles or not slam:
         raise RuntimeError(f"the mission loop ran no control cycle ({result.reason} after {result.time_s:.1f} s)")
     robot_side_s = float(np.sum(cycles))
-    return [
+    mission = {
+        "world": "apartment",
+        "initial_turn": initial_turn,
+        "reason": result.reason,
+        "cycles": len(cycles),
+        "simulated_s": round(float(np.sum(periods)), 3),
+        "control_period_s": round(float(np.median(periods)), 4),
+        "robot_side_wall_s": round(robot_side_s, 3),
+        "simulator_wall_s": round(float(np.sum(simulator)), 3),
+        "slam_registrations": len(slam),
+    }
+    rows = [
         make_row("SLAM: KISS-ICP + wheel odometry, per scan", slam, PAPER_SLAM, "inside the mission run, one thread"),
         make_row(
             "mission loop (one control cycle)",
@@ -704,6 +722,7 @@ def _bench_mission(sim_seconds: float) -> list[BenchRow]:
             rate_hz=len(simulator) / float(np.sum(simulator)),
         ),
     ]
+    return rows, mission
 
 
 # ----- entry points -------------------------------------------------------------------------------------
@@ -733,20 +752,22 @@ def run_bench(repetitions: int = 30, quick: bool = False, pin_one_core: bool = T
     """Time every module on one core; returns {"machine", "repetitions", "quick", "rows", "summary"}.
 
     ``repetitions`` samples per module (the aggregation and the scripted plan take a third of it, the
-    follower many steps per pass). ``quick`` runs the mission loop for 4 simulated seconds instead of 20,
-    for a smoke test; the rows are the same.
+    follower many steps per pass). The mission loop explores for 30 simulated seconds (10.5 s of them the
+    initial turn in place); ``quick`` explores for 3 s without the turn, for a smoke test. The rows are
+    the same either way.
     """
     if repetitions < 1:
         raise ValueError(f"repetitions must be >= 1, got {repetitions}")
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    mission_s = 4.0 if quick else 20.0
     started = time.perf_counter()
     with one_core(pin_one_core):
         machine = machine_info()
+        # quick: 3 s of exploring without the initial 10.5 s turn in place
+        mission_rows, mission = _bench_mission(3.0, initial_turn=False) if quick else _bench_mission(30.0)
         rows = [
             *_bench_lidar(repetitions),
-            *_bench_mission(mission_s),
+            *mission_rows,
             *_bench_mapping(repetitions),
             *_bench_motion(repetitions),
             *_bench_scripted(repetitions),
@@ -766,7 +787,7 @@ def run_bench(repetitions: int = 30, quick: bool = False, pin_one_core: bool = T
         "machine": machine,
         "repetitions": repetitions,
         "quick": quick,
-        "mission_sim_s": mission_s,
+        "mission": mission,
         "wall_s": round(time.perf_counter() - started, 1),
         "rows": [r.to_dict() for r in rows],
         "summary": {

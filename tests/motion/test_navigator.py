@@ -321,3 +321,37 @@ def test_avoids_a_person_walking_across_the_way(tmp_path):
         assert result.replans >= 1
     finally:
         robot.disconnect()
+
+
+CORRIDOR_WORLD = """
+name: corridor
+wall_height_m: 2.5
+rooms:
+  - {name: corridor, min: [0, 0], max: [12, 2]}
+  - {name: room, min: [0, -4], max: [12, 0]}
+doors:
+  - {at: [6, 0], width_m: 1.2}
+robot:
+  start: {xy: [9.5, 1.0], yaw_deg: 180}
+people:
+  - {waypoints: [[1.0, 1.0], [11.0, 1.0]], speed_mps: 0.8}
+"""
+
+
+def test_steps_aside_for_a_person_walking_down_the_corridor_at_it(tmp_path):
+    """The person walks the corridor's middle at 0.8 m/s (the base: 0.3 m/s) and never looks: the robot
+    has to see it coming, get out of its way in time, and carry on to the room behind the door."""
+    world = tmp_path / "corridor.yaml"
+    world.write_text(CORRIDOR_WORLD)
+    robot, watch, navigator = _sim_navigator(world)
+    sim = robot.simulation
+    try:
+        result = navigator.navigate_to(_in_odometry(sim, 6.0, -2.0, -math.pi / 2), timeout_s=90)
+        truth = sim.true_pose()
+        assert watch.contacts == set(), (watch.contacts, result)
+        assert sim.collision_steps == 0
+        assert result.evasions >= 1, result  # it did have to step aside
+        assert result.success, result
+        assert math.hypot(truth.x - 6.0, truth.y + 2.0) <= 0.06
+    finally:
+        robot.disconnect()

@@ -8,8 +8,13 @@ Guards against the failure modes frontier explorers are known for:
   clearly nearer (``switch_ratio``) or the current one stopped being a frontier;
 - a goal reached whose frontier is still there (the camera cannot see past something) is
   blacklisted too, so the robot never keeps going back or turning in place there;
+- a goal that the navigator finds in an obstacle's inflation when it gets there (the map near a wall or
+  a door jamb sharpens as the robot approaches, and the point snapped to at selection time turns
+  lethal) is not a dead frontier: the frontier is selected again on the new map, which snaps it to a
+  point that is reachable now; only when that keeps failing is the goal blacklisted, for a transient
+  reason;
 - "done" only when Algorithm 2 returns nothing: before that, goals blacklisted for transient reasons
-  (stuck, timeout) get one more chance.
+  (stuck, timeout, goal in collision) get one more chance.
 """
 
 from __future__ import annotations
@@ -28,7 +33,9 @@ from anywherevla.robots.interface import Pose2D
 
 logger = logging.getLogger(__name__)
 
-TRANSIENT_FAILURES = ("stuck", "timeout", "no progress")
+TRANSIENT_FAILURES = ("stuck", "timeout", "no progress", "no path", "goal in collision", "moving obstacle in the way")
+# The navigator's reasons for a goal that is not where the robot can stand (on the map as it is now)
+GOAL_MOVED_FAILURES = ("goal in collision", "goal in unknown space")
 
 
 @dataclass
@@ -43,6 +50,8 @@ class ExplorerConfig:
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
     turn_speed_radps: float = 0.6
     retries_of_transient_failures: int = 1
+    # A goal the navigator reports in collision is selected (and snapped) again this many times first
+    goal_collision_reselects: int = 2
     # A frontier goal inside an obstacle's inflation moves to the nearest reachable cell within this
     goal_snap_radius_m: float = 0.6
     # Completeness fallback when Algorithm 2 finds nothing: smaller clusters and gains are accepted
@@ -147,6 +156,8 @@ class Explorer:
                     self._blacklist = [b for b in self._blacklist if b[1] not in TRANSIENT_FAILURES]
                     logger.info("exploration: retrying %d goals that failed for transient reasons", len(transient))
                     continue
+                if selection.candidates:  # frontiers are left, none of them reachable
+                    return self._finish(result, target_class is None, "no reachable frontier", elapsed())
                 return self._finish(result, target_class is None, "explored", elapsed())
             goal_xy = self._snapped.get(tuple(np.round(goal.xy, 3)), goal.xy).copy()
             logger.info(
@@ -184,6 +195,13 @@ class Explorer:
                 interrupted[key] = interrupted.get(key, 0) + 1
                 if interrupted[key] >= 3:  # the same goal keeps coming back without being reached
                     self._ban(goal_xy, "no progress")
+            elif nav.reason in GOAL_MOVED_FAILURES:
+                # the map around the goal changed since it was snapped: select and snap it again
+                key = ("moved", *np.round(goal.xy, 1))
+                interrupted[key] = interrupted.get(key, 0) + 1
+                if interrupted[key] > c.goal_collision_reselects:
+                    result.goals_failed += 1
+                    self._ban(goal_xy, nav.reason)
             else:
                 result.goals_failed += 1
                 self._ban(goal_xy, nav.reason)

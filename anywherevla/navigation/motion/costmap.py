@@ -20,6 +20,7 @@ makes every search slower. Positions outside the costmap count as unknown.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -113,6 +114,7 @@ class Costmap(GridGeometry):
             np.maximum(cost, np.where(unknown, np.float32(c.unknown_cost), np.float32(0.0)), out=cost)
         cost[self.lethal] = 1.0
         self.cost = cost
+        self.keep_out = np.zeros(occupancy.shape, dtype=bool)  # lethal cells added by with_keep_out
 
     @classmethod
     def from_snapshot(
@@ -195,6 +197,21 @@ class Costmap(GridGeometry):
     def is_known_free(self, xy) -> np.ndarray:
         """True where the cell is known (observed), not occupied and outside the lethal zone."""
         return self._lookup(self.known & ~self.lethal, xy, False)
+
+    def with_keep_out(self, mask: np.ndarray | None) -> Costmap:
+        """A copy whose lethal zone also holds the cells of ``mask`` ((H, W) bool; e.g. where a person is
+        about to walk). The obstacle distances stay those of the occupied cells; ``keep_out`` tells which
+        lethal cells were added."""
+        out = copy.copy(self)
+        if mask is None or not mask.any():
+            out.keep_out = np.zeros(self.shape, dtype=bool)
+            return out
+        if mask.shape != self.shape:
+            raise ValueError(f"Costmap.with_keep_out: mask shape {mask.shape} differs from the costmap's {self.shape}")
+        out.keep_out = mask & ~self.lethal
+        out.lethal = self.lethal | mask
+        out.cost = np.where(mask, np.float32(1.0), self.cost)
+        return out
 
     def __repr__(self) -> str:
         return (

@@ -41,6 +41,12 @@ import numpy as np
 
 from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
 from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
+from anywherevla.navigation.motion.moving_obstacles import (
+    KeepOut,
+    MovingObstacleConfig,
+    MovingObstacleTracker,
+    keep_out_mask,
+)
 from anywherevla.navigation.motion.planner import (
     GOAL_IN_COLLISION,
     GOAL_IN_UNKNOWN,
@@ -57,6 +63,8 @@ REACHED = "reached"
 TIMEOUT = "timeout"
 STUCK = "stuck"
 NO_MAP = "no map"
+# Planning fails only because of a moving obstacle's keep-out (the static map has a way): wait.
+MOVING_OBSTACLE = "moving obstacle in the way"
 # Planning failures that moving the robot does not cure.
 GOAL_FAILURES = frozenset({GOAL_IN_COLLISION, GOAL_IN_UNKNOWN, GOAL_OUTSIDE_MAP})
 
@@ -103,12 +111,28 @@ class NavigatorConfig:
     wait_s: float = 2.0
     # At the start, wait this long at most for the first scan to reach the grids.
     map_wait_s: float = 2.0
+    # Evasion: a refuge from a moving obstacle's keep-out lies at least this much outside it, and at
+    # most this far (path cost, metres) away; cells toward the obstacle cost this much more per metre.
+    refuge_margin_m: float = 0.04
+    refuge_max_cost_m: float = 6.0
+    refuge_toward_penalty: float = 3.0
+    # A refuge across the obstacle's line of travel (the robot would pass in front of it) costs this more
+    refuge_cross_penalty_m: float = 6.0
+    # The refuge is kept until a keep-out covers it by more than this (estimates jitter)
+    refuge_hysteresis_m: float = 0.04
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
+    moving_obstacles: MovingObstacleConfig = field(default_factory=MovingObstacleConfig)
 
     def __post_init__(self) -> None:
-        for name, sub in (("costmap", CostmapConfig), ("planner", PlannerConfig), ("follower", FollowerConfig)):
+        subs = (
+            ("costmap", CostmapConfig),
+            ("planner", PlannerConfig),
+            ("follower", FollowerConfig),
+            ("moving_obstacles", MovingObstacleConfig),
+        )
+        for name, sub in subs:
             if isinstance(getattr(self, name), dict):
                 setattr(self, name, sub(**getattr(self, name)))
         positive = ("control_period_s", "replan_period_s", "timeout_s", "stuck_timeout_s", "progress_distance_m")
@@ -142,6 +166,7 @@ class NavigationResult:
     recoveries: int
     distance_travelled_m: float = 0.0
     final_pose: Pose2D | None = None
+    evasions: int = 0  # times the robot stepped out of a moving obstacle's way
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -251,8 +276,10 @@ class Navigator:
         self.config = config or NavigatorConfig()
         self.planner = planner if planner is not None else GlobalPlanner(self.config.planner)
         self.follower = follower if follower is not None else RegulatedPurePursuit(self.config.follower)
+        self.tracker = MovingObstacleTracker(self.config.moving_obstacles, self.config.costmap.robot_radius_m)
         self.last_plan: Plan | None = None
         self.last_costmap: Costmap | None = None
+        self.evasions = 0  # times the robot stepped out of a moving obstacle's way (all navigations)
 
     def navigate_to(
         self, goal, timeout_s: float | None = None, should_stop: Callable[[NavigationRun], str | None] | None = None
@@ -295,11 +322,22 @@ class Navigator:
         costmap = self.build_costmap(pose)
         return self.planner.plan(costmap, (pose.x, pose.y), goal_xy)
 
-    def build_costmap(self, pose: Pose2D) -> Costmap:
+    def build_costmap(self, pose: Pose2D, snapshot=None) -> Costmap:
         """The costmap of the mapper's current grids, cropped around the known cells and the robot."""
-        costmap = Costmap.from_snapshot(self.mapper.snapshot(), self.config.costmap, include_xy=[pose.x, pose.y])
+        snapshot = self.mapper.snapshot() if snapshot is None else snapshot
+        costmap = Costmap.from_snapshot(snapshot, self.config.costmap, include_xy=[pose.x, pose.y])
         self.last_costmap = costmap
         return costmap
+
+    def track_moving_obstacles(self, snapshot) -> list[KeepOut]:
+        """Feed the latest scan to the moving-obstacle tracker; the keep-outs now (none without a scan)."""
+        read_scan = getattr(self.robot, "read_scan", None)
+        pose = getattr(self.mapper, "pose", None)
+        if not self.config.moving_obstacles.enabled or read_scan is None or pose is None:
+            return []
+        scan = read_scan()
+        self.tracker.update(scan, pose.as_matrix() @ scan.lidar_to_base, snapshot, self.robot.clock.now())
+        return self.tracker.keep_outs(self.robot.clock.now())
 
     def _read_pose(self) -> Pose2D:
         pose = self.pose_source.update() if self.pose_source is not None else self.mapper.pose
@@ -343,6 +381,11 @@ class NavigationRun:
         self.last_failure: str | None = None
         self.last_plan_s = -math.inf
         self.should_stop = should_stop
+        # moving obstacles: keep-outs now, the costmap without them, and the refuge path while evading
+        self.keep_outs: list[KeepOut] = []
+        self.static_costmap: Costmap | None = None
+        self.refuge_path: np.ndarray | None = None
+        self.evasions = 0
 
     # -- the loop --
     def now(self) -> float:
@@ -352,13 +395,19 @@ class NavigationRun:
         return self.now() - self.t0 >= self.timeout_s
 
     def sense(self) -> None:
-        """Map the latest scan, read the pose and rebuild the costmap."""
-        self.navigator.mapper.step()
-        pose = self.navigator._read_pose()
+        """Map the latest scan, read the pose, track moving obstacles and rebuild the costmap (their
+        keep-outs lethal in ``costmap``, not in ``static_costmap``)."""
+        navigator = self.navigator
+        navigator.mapper.step()
+        pose = navigator._read_pose()
         if self.pose is not None:
             self.travelled_m += math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
         self.pose = pose
-        self.costmap = self.navigator.build_costmap(pose)
+        snapshot = navigator.mapper.snapshot()
+        self.keep_outs = navigator.track_moving_obstacles(snapshot)
+        self.static_costmap = navigator.build_costmap(pose, navigator.tracker.without_trails(snapshot))
+        self.costmap = self.static_costmap.with_keep_out(keep_out_mask(self.keep_outs, self.static_costmap))
+        navigator.last_costmap = self.costmap
 
     def tick(self) -> None:
         """Wait for the next control cycle, then sense."""
@@ -389,6 +438,8 @@ class NavigationRun:
             self.replans += 1
         if not plan:
             self.last_failure = plan.reason
+            if self._moving_obstacle_to_blame(plan.reason):
+                self.last_failure = MOVING_OBSTACLE  # the way is there once the person has passed
             return False
         self.last_failure = None
         if self.path is None:
@@ -409,7 +460,7 @@ class NavigationRun:
             self.tick()
         if not self.costmap.known.any():
             return NO_MAP
-        if not self.replan():
+        if not self.replan() and self.last_failure != MOVING_OBSTACLE:
             return self.last_failure
         follower = self.navigator.follower
         checkpoint, checkpoint_s = self.pose, self.now()
@@ -422,6 +473,14 @@ class NavigationRun:
                 reason = self.should_stop(self)
                 if reason:
                     return reason
+            if self._in_keep_out():
+                self.evade()
+                checkpoint, checkpoint_s, failing_since = self.pose, self.now(), None
+                continue
+            if self.refuge_path is not None:  # the obstacle has passed: back to the goal
+                self.refuge_path = None
+                if not self.replan():
+                    failing_since = None if self.last_failure == MOVING_OBSTACLE else self.now()
             since_plan = self.now() - self.last_plan_s
             urgent = failing_since is not None or blocked or self._path_blocked()
             turning_at_goal = getattr(follower, "position_reached", False)  # only the goal yaw is left
@@ -429,8 +488,14 @@ class NavigationRun:
             if due and not turning_at_goal:
                 if self.replan(blocked=urgent):
                     failing_since = None
+                elif self.last_failure == MOVING_OBSTACLE:
+                    failing_since = None  # not the map's fault: stand and wait, however long
                 elif failing_since is None:
                     failing_since = self.now()
+            if self.last_failure == MOVING_OBSTACLE:
+                self.drive(0.0, 0.0)
+                checkpoint, checkpoint_s = self.pose, self.now()
+                continue
             if failing_since is not None:
                 if self.now() - failing_since >= c.planning_patience_s:
                     if self.last_failure in GOAL_FAILURES or self.recoveries >= c.max_recoveries:
@@ -455,6 +520,83 @@ class NavigationRun:
                 failing_since = None if self.last_failure is None else self.now()
                 checkpoint, checkpoint_s = self.pose, self.now()
 
+    # -- moving obstacles --
+    def _in_keep_out(self) -> bool:
+        here = np.array([self.pose.x, self.pose.y])
+        return any(bool(k.contains(here)) for k in self.keep_outs)
+
+    def evade(self) -> None:
+        """One control cycle out of a moving obstacle's way: follow the path to a refuge (the nearest
+        reachable cell outside every keep-out; cells toward the obstacle cost more), or wait there."""
+        navigator = self.navigator
+        follower = navigator.follower
+        if self.refuge_path is None or self._refuge_unsafe():
+            self.refuge_path = self._refuge()
+            follower.reset()
+            if self.refuge_path is not None:
+                self.evasions += 1
+                navigator.evasions += 1
+                end = self.refuge_path[-1]
+                logger.info(
+                    "navigation: stepping out of a moving obstacle's way, (%.2f, %.2f) -> (%.2f, %.2f)",
+                    self.pose.x,
+                    self.pose.y,
+                    end[0],
+                    end[1],
+                )
+        if self.refuge_path is None:
+            self.drive(0.0, 0.0)  # nowhere to go: stand still (the obstacle sees a still robot)
+            return
+        v, w, status = follower.step(self.pose, self.refuge_path, self.static_costmap, None)
+        if status in (FollowStatus.REACHED, FollowStatus.BLOCKED):
+            v, w = 0.0, 0.0
+        self.drive(v, w)
+        self.last_plan_s = -math.inf  # replan to the goal as soon as the way is clear
+
+    def _moving_obstacle_to_blame(self, reason: str) -> bool:
+        """Whether a planning failure is a moving obstacle's doing: its keep-out closes the way the static
+        map leaves open, or it stands on (or has just walked over) the goal."""
+        if not self.keep_outs and not self.navigator.tracker.tracks:
+            return False
+        if reason == GOAL_IN_COLLISION:
+            reach = self.static_costmap.lethal_distance_m + self.config.refuge_margin_m
+            for track in self.navigator.tracker.tracks:
+                trail = np.array(track.positions)
+                if np.min(np.linalg.norm(trail - self.goal_xy, axis=1)) < track.radius_m + reach:
+                    return True
+        if not self.keep_outs:
+            return False
+        return bool(self.navigator.planner.plan(self.static_costmap, (self.pose.x, self.pose.y), self.goal_xy))
+
+    def _refuge_unsafe(self) -> bool:
+        end = self.refuge_path[-1]
+        return any(bool(k.contains(end, -self.config.refuge_hysteresis_m)) for k in self.keep_outs)
+
+    def _refuge(self) -> np.ndarray | None:
+        c = self.config
+        costmap = self.static_costmap
+        field_ = self.navigator.planner.distance_field(costmap, (self.pose.x, self.pose.y))
+        if not field_.ok:
+            return None
+        costs = field_.costs
+        unsafe = costmap.lethal | keep_out_mask(self.keep_outs, costmap, c.refuge_margin_m)
+        score = np.where(np.isfinite(costs) & ~unsafe & (costs <= c.refuge_max_cost_m), costs, np.inf)
+        if not np.isfinite(score).any():
+            return None
+        rows, cols = np.nonzero(np.isfinite(score))
+        xy = costmap.cell_to_world(np.stack([rows, cols], axis=1))
+        here = np.array([self.pose.x, self.pose.y])
+        penalty = np.zeros(len(xy))
+        for k in self.keep_outs:
+            if k.contains(here):  # moving toward the obstacle that comes is worse than moving away
+                penalty += c.refuge_toward_penalty * np.maximum(k.along(here) - k.along(xy), 0.0)
+                side = float(k.across(here))
+                if abs(side) > c.refuge_margin_m:  # and crossing in front of it worse still
+                    penalty += np.where(np.sign(k.across(xy)) != np.sign(side), c.refuge_cross_penalty_m, 0.0)
+        best = int(np.argmin(score[rows, cols] + penalty))
+        plan = field_.path_to(xy[best])
+        return plan.path if plan else None
+
     def recover(self) -> None:
         """Run the configured recovery behaviours, then replan."""
         logger.info("navigation stuck at (%.2f, %.2f): recovery %d", self.pose.x, self.pose.y, self.recoveries + 1)
@@ -469,12 +611,16 @@ class NavigationRun:
     def _path_ahead(self) -> np.ndarray:
         """The current path from the follower's progress on (the whole path if it cannot tell)."""
         follower = self.navigator.follower
+        if self.path is None:
+            return np.zeros((0, 2))
         remaining = follower.remaining_path() if hasattr(follower, "remaining_path") else None
         return self.path if remaining is None or len(remaining) == 0 else remaining
 
     def _path_blocked(self) -> bool:
         """Whether the path ahead (``blocked_check_distance_m``) now crosses the lethal zone."""
         ahead = self._path_ahead()
+        if len(ahead) == 0:
+            return False
         steps = np.linalg.norm(np.diff(ahead, axis=0), axis=1)
         ahead = ahead[: int(np.searchsorted(np.cumsum(steps), self.config.blocked_check_distance_m)) + 2]
         lethal = self.costmap.is_lethal(ahead)
@@ -494,6 +640,7 @@ class NavigationRun:
             recoveries=self.recoveries,
             distance_travelled_m=float(self.travelled_m),
             final_pose=self.pose,
+            evasions=self.evasions,
         )
 
 

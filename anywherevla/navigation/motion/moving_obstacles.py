@@ -1,0 +1,400 @@
+"""People and other moving obstacles from the LiDAR: tracked, and the way they are heading kept clear.
+
+The occupancy grid knows where a person *was*; a person walking at 0.8 m/s toward a base that drives
+at 0.3 m/s at most walks into it unless the base steps aside in time. Each new scan:
+
+1. dynamic points: LiDAR returns inside the height band (what the body would hit) that fall on cells
+   the grid has mostly held free since it first observed them (``static_fraction``: walls and furniture
+   are occupied nearly all the time, floor a person walks over only while it is there), not next to a
+   mostly-occupied cell (grazing beams make wall cells flicker), and off the robot's own body;
+2. clusters: those points binned into ``cluster_cell_m`` cells, 8-connected with a one-cell gap
+   allowed; a cluster needs ``min_cluster_points`` points and may not be larger than a person;
+3. tracks: each cluster joins the nearest track within ``association_gate_m`` (else starts one); the
+   speed is the least-squares slope of the track's positions over ``velocity_window_s``, the direction
+   that of the line fitted through its positions over ``direction_window_s`` (a walk is straight; the
+   short window's direction is too noisy to extrapolate metres ahead); a track unseen for ``coast_s``
+   is dropped;
+4. keep-out: for every track moving faster than ``moving_speed_mps``, the capsule swept by its disc
+   over ``horizon_s`` (at most ``max_sweep_m`` long), widened by the robot's radius and a margin: the
+   cells where the robot's centre must not be when the obstacle passes.
+
+5. trail: the occupancy grid clears a cell slowly (p_miss 0.48), so a person leaves a wake of occupied
+   cells metres long that closes doors and corridors for seconds after it has gone; the cells near a
+   track's recent positions that are not static structure are given back to the planner.
+
+The navigator marks the keep-out lethal for planning and following, and when the robot itself stands
+inside one it drives to the nearest cell outside and waits there (:mod:`.navigator`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy import ndimage
+
+from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot
+
+
+@dataclass
+class MovingObstacleConfig:
+    """Moving-obstacle tracking and keep-out (units in the names)."""
+
+    enabled: bool = True
+    # Height band of the returns that count (the robot's body, as the traversability grid's band)
+    min_height_m: float = 0.10
+    max_height_m: float = 1.30
+    # Returns this close to the base's centre are the robot itself
+    self_radius_m: float = 0.30
+    # A cell is static structure when the grid held it occupied in more than this fraction of the scans
+    # since it first observed it; cells observed fewer times than min_observations are not judged
+    static_fraction: float = 0.5
+    min_observations: int = 5
+    # Clustering of the dynamic points
+    cluster_cell_m: float = 0.10
+    min_cluster_points: int = 8
+    max_cluster_extent_m: float = 1.2
+    # Tracking
+    association_gate_m: float = 0.6
+    coast_s: float = 0.6
+    velocity_window_s: float = 1.0
+    direction_window_s: float = 3.0
+    # The line fit needs the positions spread this far along it
+    min_direction_spread_m: float = 0.5
+    min_track_span_s: float = 0.3
+    moving_speed_mps: float = 0.2
+    # Size of a tracked obstacle: the cluster's radius, clamped
+    min_radius_m: float = 0.15
+    max_radius_m: float = 0.5
+    # Keep-out: the obstacle's path over this long, at most this long, widened by the robot radius + margin
+    horizon_s: float = 8.0
+    max_sweep_m: float = 6.0
+    margin_m: float = 0.05
+    # Trail: occupied cells within the track's radius plus this of its positions over trail_s are freed
+    trail_s: float = 3.0
+    trail_margin_m: float = 0.12
+
+    def __post_init__(self) -> None:
+        for name in ("cluster_cell_m", "association_gate_m", "velocity_window_s", "horizon_s", "coast_s"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"MovingObstacleConfig.{name} must be a positive number, got {value!r}")
+        if self.max_height_m <= self.min_height_m:
+            raise ValueError("MovingObstacleConfig: max_height_m must exceed min_height_m")
+
+
+@dataclass
+class Track:
+    """One moving obstacle: its recent positions (world x, y) and times, radius and velocity."""
+
+    track_id: int
+    times: list[float] = field(default_factory=list)
+    positions: list[np.ndarray] = field(default_factory=list)
+    radii: list[float] = field(default_factory=list)
+    radius_m: float = 0.2
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.positions[-1]
+
+    @property
+    def last_seen_s(self) -> float:
+        return self.times[-1]
+
+    @property
+    def speed_mps(self) -> float:
+        return float(np.hypot(*self.velocity))
+
+    def predicted(self, t: float) -> np.ndarray:
+        """Where the obstacle is at time ``t`` at its current velocity."""
+        return self.position + self.velocity * (t - self.last_seen_s)
+
+
+@dataclass(frozen=True)
+class KeepOut:
+    """A capsule: segment ``start`` -> ``end`` (world x, y), half-width ``radius_m`` (robot centre excluded)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    radius_m: float
+    speed_mps: float
+
+    def distance(self, xy) -> np.ndarray:
+        """(..., 2) world points -> (...,) distance to the segment."""
+        xy = np.asarray(xy, dtype=np.float64)
+        d = self.end - self.start
+        length2 = float(d @ d)
+        if length2 < 1e-12:
+            return np.linalg.norm(xy - self.start, axis=-1)
+        t = np.clip(((xy - self.start) @ d) / length2, 0.0, 1.0)
+        return np.linalg.norm(xy - (self.start + t[..., None] * d), axis=-1)
+
+    def contains(self, xy, extra_m: float = 0.0) -> np.ndarray:
+        return self.distance(xy) < self.radius_m + extra_m
+
+    def across(self, xy) -> np.ndarray:
+        """Signed distance of points from the line of travel (positive to its left)."""
+        d = self.end - self.start
+        n = float(np.hypot(*d))
+        if n < 1e-9:
+            return np.zeros(np.shape(xy)[:-1])
+        return (np.asarray(xy, dtype=np.float64) - self.start) @ (np.array([-d[1], d[0]]) / n)
+
+    def along(self, xy) -> np.ndarray:
+        """Coordinate of points along the obstacle's direction of travel (metres from its position)."""
+        d = self.end - self.start
+        n = float(np.hypot(*d))
+        if n < 1e-9:
+            return np.zeros(np.shape(xy)[:-1])
+        return (np.asarray(xy, dtype=np.float64) - self.start) @ (d / n)
+
+
+class MovingObstacleTracker:
+    """Tracks moving obstacles in the LiDAR scans; see the module docstring."""
+
+    def __init__(self, config: MovingObstacleConfig | None = None, robot_radius_m: float = 0.28):
+        self.config = config or MovingObstacleConfig()
+        self.robot_radius_m = robot_radius_m
+        self.tracks: list[Track] = []
+        self._next_id = 0
+        self._last_seq: int | None = None
+        # per cell of the snapshot lattice: scans observed, scans occupied; the lattice cell of (0, 0);
+        self._observed = np.zeros((0, 0), dtype=np.float32)
+        self._occupied = np.zeros((0, 0), dtype=np.float32)
+        self._origin = np.zeros(2, dtype=np.int64)
+        self._resolution: float | None = None
+
+    # ----- update -----------------------------------------------------------------------------------
+    def update(self, scan, lidar_to_world: np.ndarray, snapshot: GridSnapshot, now_s: float | None = None) -> bool:
+        """Integrate a scan (once per ``scan.seq``); True when it was new."""
+        c = self.config
+        if not c.enabled:
+            return False
+        seq = getattr(scan, "seq", None)
+        if seq is not None and seq == self._last_seq:
+            return False
+        self._last_seq = seq
+        t = float(scan.stamp_s if now_s is None else now_s)
+        self._count(snapshot)
+        points = self._dynamic_points(scan, lidar_to_world)
+        clusters = self._clusters(points, lidar_to_world[:2, 3])
+        self._associate(clusters, t)
+        return True
+
+    def _count(self, snapshot: GridSnapshot) -> None:
+        res = snapshot.resolution_m
+        origin = np.rint(np.array(snapshot.origin_xy[::-1]) / res).astype(np.int64)  # lattice (row, col)
+        shape = np.array(snapshot.occupancy.shape)
+        if self._resolution != res:
+            self._observed = np.zeros((0, 0), np.float32)
+            self._occupied = np.zeros((0, 0), np.float32)
+            self._origin, self._resolution = origin, res
+        if self._observed.shape != tuple(shape) or np.any(self._origin != origin):
+            self._observed = _realign(self._observed, self._origin, origin, shape)
+            self._occupied = _realign(self._occupied, self._origin, origin, shape)
+            self._origin = origin
+        observed = snapshot.occupancy != UNKNOWN
+        self._observed += observed
+        self._occupied += snapshot.occupancy == OCCUPIED
+
+    def _may_move(self, xy: np.ndarray) -> np.ndarray:
+        """Points on cells that are not static structure, nor next to any."""
+        c = self.config
+        if self._resolution is None or self._observed.size == 0 or len(xy) == 0:
+            return np.zeros(len(xy), dtype=bool)
+        rc = np.floor(xy[:, ::-1] / self._resolution).astype(np.int64) - self._origin
+        h, w = self._observed.shape
+        out = np.ones(len(xy), dtype=bool)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                r, col = rc[:, 0] + dr, rc[:, 1] + dc
+                inside = (r >= 0) & (r < h) & (col >= 0) & (col < w)
+                n_obs = np.where(inside, self._observed[np.clip(r, 0, h - 1), np.clip(col, 0, w - 1)], 0.0)
+                n_occ = np.where(inside, self._occupied[np.clip(r, 0, h - 1), np.clip(col, 0, w - 1)], 0.0)
+                out &= (n_obs >= c.min_observations) & (n_occ <= c.static_fraction * n_obs)
+        return out
+
+    def _dynamic_points(self, scan, lidar_to_world: np.ndarray) -> np.ndarray:
+        c = self.config
+        points = np.asarray(scan.points_xyz, dtype=np.float64)
+        if points.ndim != 2 or points.shape[-1] != 3 or len(points) == 0:
+            return np.zeros((0, 2))
+        world = points @ lidar_to_world[:3, :3].T + lidar_to_world[:3, 3]
+        base_xy = (lidar_to_world @ np.linalg.inv(np.asarray(scan.lidar_to_base, dtype=np.float64)))[:2, 3]
+        near = np.hypot(world[:, 0] - base_xy[0], world[:, 1] - base_xy[1]) <= c.self_radius_m
+        keep = np.isfinite(world).all(axis=1) & ~near
+        keep &= (world[:, 2] >= c.min_height_m) & (world[:, 2] <= c.max_height_m)
+        xy = world[keep, :2]
+        return xy[self._may_move(xy)]
+
+    def _clusters(self, xy: np.ndarray, sensor_xy: np.ndarray) -> list[tuple[np.ndarray, float]]:
+        """(centre, radius) of each cluster of dynamic points.
+
+        The LiDAR sees the near side of a body only: the radius is half the cluster's width across the
+        line of sight, and the centre lies behind the visible points' centroid (for a round body, the
+        centroid of the visible half is 2 r / pi in front of the centre)."""
+        c = self.config
+        if len(xy) < c.min_cluster_points:
+            return []
+        cell = np.floor(xy / c.cluster_cell_m).astype(np.int64)
+        lo = cell.min(axis=0)
+        idx = cell - lo
+        shape = idx.max(axis=0) + 1
+        grid = np.zeros(tuple(shape), dtype=bool)
+        grid[idx[:, 0], idx[:, 1]] = True
+        labels, n = ndimage.label(ndimage.binary_dilation(grid, np.ones((3, 3), bool)), np.ones((3, 3), bool))
+        point_label = labels[idx[:, 0], idx[:, 1]]
+        out = []
+        for k in range(1, n + 1):
+            pts = xy[point_label == k]
+            if len(pts) < c.min_cluster_points:
+                continue
+            if np.any(np.ptp(pts, axis=0) > c.max_cluster_extent_m):
+                continue  # larger than a person: not something that walks
+            centroid = pts.mean(axis=0)
+            sight = centroid - sensor_xy
+            sight = sight / max(float(np.hypot(*sight)), 1e-9)
+            across = (pts - centroid) @ np.array([-sight[1], sight[0]])
+            radius = float(np.clip(0.5 * np.ptp(across), c.min_radius_m, c.max_radius_m))
+            out.append((centroid + sight * radius * 2.0 / math.pi, radius))
+        return out
+
+    def _associate(self, clusters: list[tuple[np.ndarray, float]], t: float) -> None:
+        c = self.config
+        self.tracks = [tr for tr in self.tracks if t - tr.last_seen_s <= c.coast_s]
+        free_tracks = list(self.tracks)
+        for centroid, radius in sorted(clusters, key=lambda cl: -cl[1]):
+            best, best_d = None, c.association_gate_m
+            for tr in free_tracks:
+                d = float(np.linalg.norm(tr.predicted(t) - centroid))
+                if d < best_d:
+                    best, best_d = tr, d
+            if best is None:
+                best = Track(self._next_id)
+                self._next_id += 1
+                self.tracks.append(best)
+            else:
+                free_tracks.remove(best)
+            best.times.append(t)
+            best.positions.append(centroid)
+            best.radii.append(radius)
+            while best.times[0] < t - max(c.velocity_window_s, c.direction_window_s):
+                best.times.pop(0)
+                best.positions.pop(0)
+                best.radii.pop(0)
+            best.radius_m = float(np.median(best.radii))
+            best.velocity = self._velocity(best)
+
+    def _velocity(self, track: Track) -> np.ndarray:
+        c = self.config
+        all_times = np.array(track.times)
+        all_pos = np.array(track.positions)
+        recent = all_times >= all_times[-1] - c.velocity_window_s
+        times, pos = all_times[recent], all_pos[recent]
+        if len(times) < 3 or times[-1] - times[0] < c.min_track_span_s:
+            return np.zeros(2)
+        tc = times - times.mean()
+        velocity = (tc @ (pos - pos.mean(axis=0))) / float(tc @ tc)
+        centred = all_pos - all_pos.mean(axis=0)
+        _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+        axis = vt[0]
+        spread = float(np.ptp(centred @ axis))
+        if spread >= c.min_direction_spread_m and sv[0] > 3.0 * (sv[1] if len(sv) > 1 else 0.0):
+            velocity = float(velocity @ axis) * axis  # along the fitted line of the walk
+        return velocity
+
+    # ----- output -----------------------------------------------------------------------------------
+    def moving_tracks(self) -> list[Track]:
+        return [tr for tr in self.tracks if tr.speed_mps >= self.config.moving_speed_mps]
+
+    def keep_outs(self, now_s: float | None = None) -> list[KeepOut]:
+        """The capsules the robot's centre must stay out of, one per moving track."""
+        c = self.config
+        out = []
+        for tr in self.moving_tracks():
+            t = tr.last_seen_s if now_s is None else now_s
+            start = tr.predicted(t)
+            length = min(tr.speed_mps * c.horizon_s, c.max_sweep_m)
+            end = start + tr.velocity / max(tr.speed_mps, 1e-9) * length
+            out.append(KeepOut(start, end, tr.radius_m + self.robot_radius_m + c.margin_m, tr.speed_mps))
+        return out
+
+    def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:
+        """The snapshot with the occupied cells a tracked obstacle has just walked through set free (the
+        obstacle itself is in its keep-out); static structure is never freed."""
+        c = self.config
+        if not c.enabled or not self.tracks or self._resolution != snapshot.resolution_m:
+            return snapshot
+        occupancy = snapshot.occupancy
+        freed = []
+        for track in self.tracks:
+            times = np.array(track.times)
+            recent = np.array(track.positions)[times >= times[-1] - c.trail_s]
+            reach = track.radius_m + c.trail_margin_m
+            lo = snapshot.world_to_cell(recent.min(axis=0) - reach)
+            hi = snapshot.world_to_cell(recent.max(axis=0) + reach)
+            r0, c0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+            r1, c1 = min(int(hi[0]) + 1, occupancy.shape[0]), min(int(hi[1]) + 1, occupancy.shape[1])
+            if r1 <= r0 or c1 <= c0:
+                continue
+            rows, cols = np.nonzero(occupancy[r0:r1, c0:c1] == OCCUPIED)
+            if not len(rows):
+                continue
+            cells = np.stack([rows + r0, cols + c0], axis=1)
+            xy = snapshot.cell_to_world(cells)
+            d = np.min(np.linalg.norm(xy[:, None, :] - recent[None], axis=2), axis=1)
+            near = d <= reach
+            cells, xy = cells[near], xy[near]
+            freed.append(cells[self._may_move(xy)])
+        freed = [f for f in freed if len(f)]
+        if not freed:
+            return snapshot
+        cells = np.concatenate(freed)
+        occupancy = occupancy.copy()
+        occupancy[cells[:, 0], cells[:, 1]] = FREE
+        return replace(snapshot, occupancy=occupancy)
+
+    def reset(self) -> None:
+        """Forget the tracks (keeps the memory of free cells)."""
+        self.tracks = []
+        self._last_seq = None
+
+
+def _realign(old: np.ndarray, old_origin: np.ndarray, origin: np.ndarray, shape) -> np.ndarray:
+    """``old`` (lattice cell ``old_origin`` at its (0, 0)) copied into a zero array of ``shape`` at ``origin``."""
+    out = np.zeros(tuple(shape), dtype=old.dtype)
+    if old.size:
+        lo = np.maximum(old_origin, origin)
+        hi = np.minimum(old_origin + np.array(old.shape), origin + np.array(shape))
+        if np.all(hi > lo):
+            a, b, p, q = lo - origin, hi - origin, lo - old_origin, hi - old_origin
+            out[a[0] : b[0], a[1] : b[1]] = old[p[0] : q[0], p[1] : q[1]]
+    return out
+
+
+def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np.ndarray | None:
+    """(H, W) bool of the costmap's cells whose centres lie inside any keep-out (None when there are none)."""
+    if not keep_outs:
+        return None
+    h, w = costmap.shape
+    mask = np.zeros((h, w), dtype=bool)
+    res = costmap.resolution_m
+    for k in keep_outs:
+        r = k.radius_m + extra_m
+        lo = np.minimum(k.start, k.end) - r
+        hi = np.maximum(k.start, k.end) + r
+        rc_lo = costmap.world_to_cell(lo)
+        rc_hi = costmap.world_to_cell(hi)
+        r0, c0 = max(int(rc_lo[0]), 0), max(int(rc_lo[1]), 0)
+        r1, c1 = min(int(rc_hi[0]) + 1, h), min(int(rc_hi[1]) + 1, w)
+        if r1 <= r0 or c1 <= c0:
+            continue
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        xy = np.stack([costmap.origin_xy[0] + (cols + 0.5) * res, costmap.origin_xy[1] + (rows + 0.5) * res], -1)
+        mask[r0:r1, c0:c1] |= k.contains(xy, extra_m)
+    return mask
+
+
+__all__ = ["KeepOut", "MovingObstacleConfig", "MovingObstacleTracker", "Track", "keep_out_mask"]

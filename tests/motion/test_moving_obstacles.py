@@ -1,0 +1,157 @@
+"""Moving-obstacle tracking on hand-made scans: a person walking is tracked and its way kept clear; walls
+and furniture seen from a moving robot are not."""
+
+import math
+
+import numpy as np
+import pytest
+
+from anywherevla.navigation.mapping.grids import OCCUPIED
+from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.navigation.motion.moving_obstacles import (
+    KeepOut,
+    MovingObstacleConfig,
+    MovingObstacleTracker,
+    keep_out_mask,
+)
+from anywherevla.robots.interface import LidarScan
+from tests.motion import RES, snapshot, walled_room
+
+ROOM = (8.0, 4.0)  # metres; one-cell walls at the border
+
+
+def _room_snapshot(stool_xy=None):
+    occupancy = walled_room(*ROOM)
+    if stool_xy is not None:  # a stool the grid already holds occupied
+        rc = (int(stool_xy[1] / RES), int(stool_xy[0] / RES))
+        occupancy[rc[0] - 2 : rc[0] + 3, rc[1] - 2 : rc[1] + 3] = OCCUPIED
+    return snapshot(occupancy)
+
+
+def _wall_points(sensor_xy, height=0.5):
+    """Where beams at every 0.5 deg from the sensor hit the room's inner wall faces (no occlusion)."""
+    w, h = ROOM[0] - RES, ROOM[1] - RES
+    out = []
+    for a in np.radians(np.arange(0.0, 360.0, 0.5)):
+        d = np.array([math.cos(a), math.sin(a)])
+        ts = []
+        for axis, lo, hi in ((0, RES, w), (1, RES, h)):
+            if abs(d[axis]) > 1e-9:
+                ts += [(lo - sensor_xy[axis]) / d[axis], (hi - sensor_xy[axis]) / d[axis]]
+        t = min(t for t in ts if t > 0)
+        out.append([*(np.asarray(sensor_xy) + t * d), height])
+    return np.array(out)
+
+
+def _body_points(center_xy, radius, sensor_xy, heights=(0.3, 0.6, 0.9)):
+    """The near half of a round body (a person's legs and trunk) as the LiDAR sees it."""
+    center = np.asarray(center_xy, dtype=float)
+    toward = np.asarray(sensor_xy, dtype=float) - center
+    base = math.atan2(toward[1], toward[0])
+    angles = base + np.radians(np.linspace(-85, 85, 25))
+    ring = center + radius * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.array([[x, y, z] for z in heights for x, y in ring])
+
+
+def _scan(world_points, sensor_xy, seq):
+    """A scan in the LiDAR frame of a LiDAR at sensor_xy (height 0, no rotation), mounted at the base centre."""
+    pts = np.asarray(world_points, dtype=np.float32).copy()
+    pts[:, :2] -= np.asarray(sensor_xy, dtype=np.float32)
+    n = len(pts)
+    return LidarScan(pts, np.zeros(n, np.uint8), np.zeros(n, np.float32), seq * 0.1, np.eye(4), seq)
+
+
+def _pose_matrix(xy):
+    m = np.eye(4)
+    m[:2, 3] = xy
+    return m
+
+
+def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
+    tracker = MovingObstacleTracker(MovingObstacleConfig(), robot_radius_m=0.28)
+    grid = _room_snapshot()
+    robot = np.array([6.5, 2.0])
+    for seq in range(25):  # 2.5 s at 10 Hz, walking toward the robot at 0.8 m/s
+        person = np.array([1.0 + 0.08 * seq, 2.0])
+        points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
+        assert tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+    assert not tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)  # same scan twice
+    moving = tracker.moving_tracks()
+    assert len(moving) == 1, tracker.tracks
+    track = moving[0]
+    assert np.allclose(track.velocity, [0.8, 0.0], atol=0.08)
+    assert track.radius_m == pytest.approx(0.2, abs=0.06)
+    assert np.linalg.norm(track.position - person) < 0.1  # the centre, not the near side's centroid
+    (keep_out,) = tracker.keep_outs()
+    assert keep_out.contains(robot)  # the robot stands in its way
+    assert keep_out.radius_m == pytest.approx(track.radius_m + 0.28 + 0.05)
+    assert not keep_out.contains(robot + [0.0, 0.7])  # a step aside is clear
+    assert not keep_out.contains(person - [0.8, 0.0])  # behind the person is clear
+    assert keep_out.along(robot) > 0 and abs(keep_out.across(robot)) < 0.1
+
+
+def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
+    grid = _room_snapshot(stool_xy=(4.0, 1.0))
+    tracker = MovingObstacleTracker()
+    free_stool = np.array([5.0, 3.0])  # an obstacle on cells the grid had free (a chair pushed in)
+    for seq in range(40):  # the robot drives past at 0.3 m/s
+        robot = np.array([1.0 + 0.03 * seq, 2.0])
+        points = np.concatenate(
+            [
+                _wall_points(robot),
+                _body_points((4.0, 1.0), 0.2, robot),
+                _body_points(free_stool, 0.2, robot),
+            ]
+        )
+        tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+    assert tracker.moving_tracks() == []
+    assert tracker.keep_outs() == []
+    # the stool on free cells is tracked (it could start moving), the one on occupied cells and the walls are not
+    assert len(tracker.tracks) == 1 and np.linalg.norm(tracker.tracks[0].position - free_stool) < 0.15
+
+
+def test_disabled_tracker_does_nothing():
+    tracker = MovingObstacleTracker(MovingObstacleConfig(enabled=False))
+    robot = np.array([6.5, 2.0])
+    scan = _scan(_body_points((3.0, 2.0), 0.2, robot), robot, 1)
+    assert not tracker.update(scan, _pose_matrix(robot), _room_snapshot())
+    assert tracker.tracks == [] and tracker.keep_outs() == []
+
+
+def test_keep_out_mask_and_costmap_with_keep_out():
+    costmap = Costmap(walled_room(*ROOM), (0.0, 0.0), RES)
+    keep_out = KeepOut(np.array([2.0, 2.0]), np.array([5.0, 2.0]), 0.5, 0.8)
+    mask = keep_out_mask([keep_out], costmap)
+    centres = costmap.cell_to_world(np.argwhere(mask))
+    assert np.all(keep_out.distance(centres) < 0.5)
+    outside = costmap.cell_to_world(np.argwhere(~mask))
+    assert np.all(keep_out.distance(outside) >= 0.5 - 1e-9)
+    assert keep_out_mask([], costmap) is None
+    with_keep_out = costmap.with_keep_out(mask)
+    assert with_keep_out.is_lethal([3.5, 2.0]) and not costmap.is_lethal([3.5, 2.0])
+    assert with_keep_out.cost_at([3.5, 2.0]) == 1.0
+    assert not with_keep_out.is_lethal([3.5, 2.7])
+    assert np.array_equal(with_keep_out.keep_out, mask & ~costmap.lethal)
+    assert not costmap.keep_out.any()  # the original is unchanged
+    assert np.array_equal(with_keep_out.obstacle_distance_m, costmap.obstacle_distance_m)
+    with pytest.raises(ValueError, match="mask shape"):
+        costmap.with_keep_out(np.ones((3, 3), bool))
+
+
+def test_the_wake_a_person_leaves_in_the_grid_is_given_back_but_walls_are_not():
+    tracker = MovingObstacleTracker()
+    grid = _room_snapshot()
+    robot = np.array([6.5, 2.0])
+    for seq in range(25):
+        person = np.array([1.0 + 0.08 * seq, 2.0])
+        points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
+        tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+    occupancy = grid.occupancy.copy()
+    wake = (slice(int(1.9 / RES), int(2.1 / RES) + 1), slice(int(2.0 / RES), int(2.8 / RES)))
+    occupancy[wake] = OCCUPIED  # the cells the person walked through, still held occupied
+    with_wake = snapshot(occupancy)
+    cleared = tracker.without_trails(with_wake)
+    assert not np.any(cleared.occupancy[wake] == OCCUPIED)
+    assert np.array_equal(cleared.occupancy[0, :], grid.occupancy[0, :])  # the wall stays
+    assert np.sum(cleared.occupancy == OCCUPIED) == np.sum(grid.occupancy == OCCUPIED)
+    assert np.sum(with_wake.occupancy == OCCUPIED) > np.sum(grid.occupancy == OCCUPIED)  # input unchanged

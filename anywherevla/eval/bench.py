@@ -222,15 +222,18 @@ def make_row(
 ) -> BenchRow:
     """A row from durations in seconds; the rate is 1000 / median unless given (a loop's measured rate)."""
     stats = latency_stats(samples_s)
-    median = stats["median_ms"]
-    if rate_hz is None:
-        rate_hz = 1000.0 / median if median > 0 else math.inf
+    if stats["median_ms"] < 1.0:  # sub-millisecond steps: three decimals, so they do not round to 0
+        ms = np.asarray(samples_s, dtype=np.float64) * 1000.0
+        stats.update(median_ms=round(float(np.median(ms)), 3), p95_ms=round(float(np.percentile(ms, 95)), 3))
+    if rate_hz is None:  # from the unrounded median
+        median_s = float(np.median(np.asarray(samples_s, dtype=np.float64)))
+        rate_hz = 1.0 / median_s if median_s > 0 else math.inf
     return BenchRow(
         module=module,
-        median_ms=median,
+        median_ms=stats["median_ms"],
         p95_ms=stats["p95_ms"],
         n=stats["n"],
-        rate_hz=round(float(rate_hz), 1),
+        rate_hz=float(f"{rate_hz:.3g}") if rate_hz >= 1000 else round(float(rate_hz), 1),
         paper=paper,
         meets_10hz=bool(rate_hz >= TARGET_RATE_HZ),
         on_robot=on_robot,
@@ -739,10 +742,12 @@ def machine_info() -> dict:
     except OSError:
         pass
     affinity = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     return {
         "cpu": cpu,
         "logical_cpus": os.cpu_count(),
         "cpus_used": affinity,
+        "load_average_1min_at_start": None if load is None else round(load, 2),
         "python": platform.python_version(),
         "platform": platform.platform(),
     }
@@ -807,9 +812,11 @@ def print_table(report: dict, console=None) -> None:
         console = Console() if sys.stdout.isatty() else Console(width=170)
     machine = report["machine"]
     cpus = machine.get("cpus_used")
+    load = machine.get("load_average_1min_at_start")
     title = (
-        f"anywherevla bench: {machine['cpu']}, CPUs {cpus}, torch threads {machine.get('torch_threads')}, "
-        f"{report['repetitions']} repetitions{' (quick)' if report['quick'] else ''}"
+        f"anywherevla bench: {machine['cpu']}, CPUs {cpus} of {machine['logical_cpus']}, torch threads "
+        f"{machine.get('torch_threads')}, load {load}, {report['repetitions']} repetitions"
+        f"{' (quick)' if report['quick'] else ''}"
     )
     table = Table(title=title)
     for name, justify in (
@@ -823,6 +830,7 @@ def print_table(report: dict, console=None) -> None:
     ):
         table.add_column(name, justify=justify)
     for r in report["rows"]:
+        digits = 3 if r["median_ms"] < 1 else 2
         ok = "yes" if r["meets_10hz"] else "no"
         if not r["on_robot"]:
             ok = f"({ok}, sim)"
@@ -830,20 +838,20 @@ def print_table(report: dict, console=None) -> None:
             ok = f"({ok}, once)"
         table.add_row(
             r["module"],
-            f"{r['median_ms']:.2f}",
-            f"{r['p95_ms']:.2f}",
+            f"{r['median_ms']:.{digits}f}",
+            f"{r['p95_ms']:.{digits}f}",
             str(r["n"]),
-            f"{r['rate_hz']:.1f}",
+            f"{r['rate_hz']:.1f}" if r["rate_hz"] < 1000 else f"{r['rate_hz']:.0f}",
             ok,
             r["paper"] or "",
         )
     console.print(table)
     summary = report["summary"]
-    once = ", ".join(summary["not_periodic"])
+    once = " and ".join(summary["not_periodic"])
     if summary["robot_modules_at_10hz_except_vla"]:
         console.print(
-            "Every periodic module on the robot runs at 10 Hz or faster on one core (the SmolVLA step aside; "
-            f"once per grasp: {once})."
+            "Every periodic module on the robot runs at 10 Hz or faster on one core "
+            f"(not counted: the SmolVLA step; {once}, which runs once, not in a loop)."
         )
     else:
         console.print(f"Below 10 Hz: {', '.join(summary['below_10hz'])}")

@@ -51,14 +51,20 @@ def test_drives_and_integrates_odometry(rig):
 
 def test_odometry_survives_the_encoder_wrapping(rig):
     driver, peer, _ = rig
+
     # 0.3 m/s is 3.5 rad/s: the 4096-step position register wraps more than once in 2.5 s. The
     # odometry must follow the horns' true rotation (the peer's unwrapped angle), wraps and all.
+    # Both are compared at rest: a pose read while driving is up to a control period old.
+    def settle():
+        driver.stop()
+        base_checks.wait_until(lambda: peer.velocity(RIGHT) == 0.0, 0.5)
+        time.sleep(0.2)
+
     base_checks.drive(driver, 0.3, 0.0, 0.4)
+    settle()
     x0, horn0 = driver.pose.x, peer.query("position", RIGHT)
     base_checks.drive(driver, 0.3, 0.0, 2.5)
-    driver.stop()
-    base_checks.wait_until(lambda: peer.velocity(RIGHT) == 0.0, 0.5)
-    time.sleep(0.2)
+    settle()
     turned_rad = (peer.query("position", RIGHT) - horn0) * 2 * math.pi / 4096
     assert turned_rad > 2 * math.pi, "the register did not wrap: the test proves nothing"
     assert abs((driver.pose.x - x0) - turned_rad * driver.config.wheel_radius_m) < 0.01

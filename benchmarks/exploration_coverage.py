@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import time
 from pathlib import Path
@@ -52,6 +53,7 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
         "sim_time_s": round(result.time_s, 1),
         "wall_time_s": round(wall, 1),
         "collision_steps": sim.collision_steps,
+        "evasions": explorer.navigator.evasions,
         **{k: v for k, v in result.to_dict().items() if k != "target"},
     }
     robot.disconnect()
@@ -73,7 +75,13 @@ def main() -> None:
         help="ExplorerConfig overrides, e.g. goal_timeout_s=30",
     )
     parser.add_argument("--out", default=None)
+    parser.add_argument(
+        "--log", action="store_true", help="the explorer's and navigator's log (goals, blacklist) on stderr"
+    )
     args = parser.parse_args()
+    if args.log:
+        logging.basicConfig(format="%(asctime)s %(name)s: %(message)s")
+        logging.getLogger("anywherevla.navigation").setLevel(logging.INFO)
     overrides = {k: float(v) for k, v in (item.split("=", 1) for item in args.explorer)}
     rows = []
     for seed in args.seeds:
@@ -90,6 +98,7 @@ def main() -> None:
                         "sim_time_s",
                         "wall_time_s",
                         "collision_steps",
+                        "evasions",
                         "reason",
                         "goals_reached",
                         "goals_failed",

@@ -12,7 +12,8 @@ What is timed, and on what:
   objects on two tables; aggregation: DBSCAN + trim + confidence over 25 000 stored points of a class;
   grid update: the traversability / occupancy grids from one scan.
 - frontier selection (Alg. 2) with its path checks (costmap, one Dijkstra distance field, 15
-  candidates), global plan across the ``lab`` floor plan (28 m), follower step (regulated pure pursuit).
+  candidates), global plan across the ``lab`` floor plan (corner to corner, about 30 m), follower step
+  (regulated pure pursuit).
 - scripted policy: its ``step`` (per control period) and ``prepare`` (close look + IK plan, once a grasp).
 - SmolVLA step: a tiny SmolVLA with random weights but SmolVLA's real inputs (three 480x640 cameras,
   state 6, action 6) through its saved pre/post processors, one network inference a step, on the CPU.
@@ -699,6 +700,8 @@ def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[
         "world": "apartment",
         "initial_turn": initial_turn,
         "reason": result.reason,
+        "goals_reached": result.goals_reached,
+        "distance_m": round(result.distance_m, 2),
         "cycles": len(cycles),
         "simulated_s": round(float(np.sum(periods)), 3),
         "control_period_s": round(float(np.median(periods)), 4),

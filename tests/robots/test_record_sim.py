@@ -2,10 +2,12 @@
 privileged expert, which ends each episode itself."""
 
 import importlib.util
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from lerobot.datasets import LeRobotDataset
 
 REPO = Path(__file__).resolve().parents[2]
@@ -38,12 +40,17 @@ def test_the_paper_defaults_fill_only_what_is_unset(tmp_path):
     assert record.with_paper_defaults(from_file) == from_file
 
 
-def test_help_is_lerobots():
-    out = subprocess.run([sys.executable, "record.py", "--help"], cwd=REPO, capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert "--dataset.repo_id" in out.stdout and "--teleop.type" in out.stdout
+def test_help_is_lerobots(monkeypatch, capsys):
+    record = load_record_module()
+    monkeypatch.setattr(sys, "argv", ["record.py", "--help"])
+    with pytest.raises(SystemExit) as exit_:
+        record.main()
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    assert "--dataset.repo_id" in out and "--teleop.type" in out
     # The project's types are registered before LeRobot parses the command line.
-    assert "hermesbot_sim" in out.stdout and "hermesbot" in out.stdout.replace("hermesbot_sim", "")
+    for name in ("hermesbot", "hermesbot_sim", "hermesbot_teleop", "hermesbot_expert"):
+        assert re.search(rf"[{{,]{name}[,}}]", out), name
 
 
 def test_the_simulator_expert_records_two_episodes(tmp_path):

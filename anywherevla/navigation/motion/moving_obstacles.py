@@ -201,19 +201,18 @@ class MovingObstacleTracker:
 
     def _may_move(self, xy: np.ndarray) -> np.ndarray:
         """Points on cells that are not static structure, nor next to any."""
-        c = self.config
         if self._resolution is None or self._observed.size == 0 or len(xy) == 0:
             return np.zeros(len(xy), dtype=bool)
         rc = np.floor(xy[:, ::-1] / self._resolution).astype(np.int64) - self._origin
         h, w = self._observed.shape
-        out = np.ones(len(xy), dtype=bool)
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                r, col = rc[:, 0] + dr, rc[:, 1] + dc
-                inside = (r >= 0) & (r < h) & (col >= 0) & (col < w)
-                n_obs = np.where(inside, self._observed[np.clip(r, 0, h - 1), np.clip(col, 0, w - 1)], 0.0)
-                n_occ = np.where(inside, self._occupied[np.clip(r, 0, h - 1), np.clip(col, 0, w - 1)], 0.0)
-                out &= (n_obs >= c.min_observations) & (n_occ <= c.static_fraction * n_obs)
+        out = (rc[:, 0] >= 1) & (rc[:, 0] < h - 1) & (rc[:, 1] >= 1) & (rc[:, 1] < w - 1)
+        flat = rc[:, 0] * w + rc[:, 1]
+        observed, occupied = self._observed.reshape(-1), self._occupied.reshape(-1)
+        c = self.config
+        for offset in (0, -w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1):  # the cell first: most points stop there
+            idx = flat[out] + offset
+            n_obs = observed[idx]
+            out[out] = (n_obs >= c.min_observations) & (occupied[idx] <= c.static_fraction * n_obs)
         return out
 
     def _dynamic_points(self, scan, lidar_to_world: np.ndarray) -> np.ndarray:

@@ -1,5 +1,5 @@
 # AnywhereVLA: every target installs what is still missing, from nothing.
-#   make demo   run the main job on the default simulated world
+#   make demo   the paper's command on the default simulated world (outputs/demo/report.json, map.png)
 #   make test   run the test suite (offline, CPU only)
 #   make bench  measure the simulator's speed on this machine
 
@@ -44,15 +44,17 @@ $(VENV)/bin/python:
 	  exit 1; fi
 	$(PYTHON312) -m venv $(VENV)
 
-$(STAMP): pyproject.toml $(VENV)/bin/python | $(SYSTEM_STAMP)
+$(STAMP): pyproject.toml lerobot_robot_hermesbot/pyproject.toml $(VENV)/bin/python | $(SYSTEM_STAMP)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -e '.[dev]'
+	$(PY) -m pip install -q --no-deps --no-build-isolation -e lerobot_robot_hermesbot
 	@touch $@
 
 install: $(SYSTEM_STAMP) $(STAMP)
 
 demo: install
-	$(VENV)/bin/anywherevla tour --world apartment --out outputs/demo
+	$(VENV)/bin/anywherevla run "Pick up the bottle and place it in the blue box. And bring the bottle to me." \
+	  --world apartment --out outputs/demo
 
 test: install
 	$(PY) -m pytest -q tests

@@ -38,7 +38,7 @@ class SimSession:
     """A simulated robot with its mission, kept across commands (the map carries over)."""
 
     world: str
-    seed: int
+    seed: int | None
     radius_m: float
     robot: object
     mission: Mission
@@ -51,14 +51,15 @@ class SimSession:
 
 def open_session(
     world: str = "apartment",
-    seed: int = 0,
+    seed: int | None = 0,
     radius_m: float = 5.0,
     policy: str = "scripted",
     pose_source: str = "kiss_icp+wheel",
     config: MissionConfig | None = None,
     progress: ProgressDisplay | None = None,
 ) -> SimSession:
-    """Connect a simulated HermesBot in ``world`` (objects placed by ``seed`` within ``radius_m``) and its mission."""
+    """Connect a simulated HermesBot in ``world`` and its mission. With a ``seed``, the objects are placed at
+    random within ``radius_m`` of the start (the paper's trials); with None, as the world file puts them."""
     from anywherevla.navigation.localization import make_pose_source
     from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig

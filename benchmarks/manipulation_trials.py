@@ -20,21 +20,6 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 
-def map_target(robot, target_class: str, look_s: float = 2.0):
-    """The semantic map's estimate of the target after looking at it for ``look_s`` seconds."""
-    from anywherevla.navigation.localization import make_pose_source
-    from anywherevla.navigation.mapping.mapper import Mapper
-    from anywherevla.sim.detector import SimulatedDetector
-
-    mapper = Mapper(robot, SimulatedDetector(robot.simulation), make_pose_source("sim_truth", robot), [target_class])
-    t_end = robot.clock.now() + look_s
-    while robot.clock.now() < t_end:
-        mapper.step()
-        robot.clock.sleep(0.1)
-    mapper.semantic_map.aggregate()
-    return mapper.semantic_map.best(target_class), mapper.pose
-
-
 def run_trial(world: str, seed: int, policy: str) -> dict:
     from anywherevla.policies.pick_place import base_frame
     from anywherevla.policies.scripted import ScriptedGraspPolicy
@@ -42,7 +27,7 @@ def run_trial(world: str, seed: int, policy: str) -> dict:
     from anywherevla.sim import HermesBotExpert, HermesBotExpertConfig, HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.hermesbot_expert import bind_record_events
-    from anywherevla.sim.pickplace import object_in_box
+    from anywherevla.sim.pickplace import map_target_from_here, object_in_box
 
     robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, scene="pickplace", use_base=False, camera_names=[]))
     robot.connect()
@@ -63,7 +48,7 @@ def run_trial(world: str, seed: int, policy: str) -> dict:
             bind_record_events(None)
             row["frames"] = frames
         else:
-            obj, pose = map_target(robot, scene.target.cls)
+            obj, pose = map_target_from_here(robot, scene.target.cls)
             if obj is None:
                 row.update(success=False, reason="target not in the semantic map")
                 return row

@@ -120,3 +120,21 @@ def object_in_box(simulation, index: int, geometry: HermesBotGeometry | None = N
     inside_xy = bool(np.all(np.abs(local - np.asarray(g.place_box_xy_m)) <= half))
     top = g.deck_height_m + 0.01 + g.place_box_inner_m[2]
     return inside_xy and g.deck_height_m < xyz[2] < top + 0.05
+
+
+def map_target_from_here(robot, target_class: str, look_s: float = 2.0):
+    """The semantic map's estimate of ``target_class`` after the robot, standing still, has looked for
+    ``look_s`` seconds (simulated detector, true pose): the start of a manipulation trial.
+
+    Returns (SemanticObject or None, the pose of the base in the map frame)."""
+    from anywherevla.navigation.localization import make_pose_source
+    from anywherevla.navigation.mapping.mapper import Mapper
+    from anywherevla.sim.detector import SimulatedDetector
+
+    mapper = Mapper(robot, SimulatedDetector(robot.simulation), make_pose_source("sim_truth", robot), [target_class])
+    end = robot.clock.now() + look_s
+    while robot.clock.now() < end:
+        mapper.step()
+        robot.clock.sleep(0.1)
+    mapper.semantic_map.aggregate()
+    return mapper.semantic_map.best(target_class), mapper.pose

@@ -3,24 +3,12 @@
 import numpy as np
 import pytest
 
-from anywherevla.navigation.localization import make_pose_source
-from anywherevla.navigation.mapping.mapper import Mapper
 from anywherevla.policies.pick_place import base_frame
 from anywherevla.policies.scripted import ScriptedGraspPolicy
 from anywherevla.policies.smolvla import run_policy
 from anywherevla.sim import HermesBotSim, HermesBotSimConfig
 from anywherevla.sim.detector import SimulatedDetector
-from anywherevla.sim.pickplace import object_in_box
-
-
-def _look(robot, target_class, seconds=2.0):
-    mapper = Mapper(robot, SimulatedDetector(robot.simulation), make_pose_source("sim_truth", robot), [target_class])
-    end = robot.clock.now() + seconds
-    while robot.clock.now() < end:
-        mapper.step()
-        robot.clock.sleep(0.1)
-    mapper.semantic_map.aggregate()
-    return mapper.semantic_map.best(target_class), mapper.pose
+from anywherevla.sim.pickplace import map_target_from_here, object_in_box
 
 
 @pytest.mark.parametrize("seed", [0, 2])
@@ -31,7 +19,7 @@ def test_scripted_policy_picks_and_places_from_the_map_estimate(seed):
     robot.connect()
     try:
         sim, scene = robot.simulation, robot.pickplace
-        obj, pose = _look(robot, "bottle")
+        obj, pose = map_target_from_here(robot, "bottle")
         assert obj is not None
         estimate = base_frame(obj.centroid, pose)
         policy = ScriptedGraspPolicy(robot, SimulatedDetector(sim))

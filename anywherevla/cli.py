@@ -58,6 +58,23 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--out", default="outputs/bench.json", help="JSON report (default: outputs/bench.json)")
     bench.add_argument("--repetitions", type=int, default=30, help="samples per module (default: 30)")
     bench.add_argument("--quick", action="store_true", help="a short mission loop (3 simulated s, not 30)")
+
+    ev = sub.add_parser("eval", help="seeded episodes per exploration radius, success by module, time against radius")
+    ev.add_argument("--episodes", type=int, default=50, help="episodes per radius (default: 50)")
+    ev.add_argument("--radii", default="2.5,5,7.5,10", help="exploration radii R_e in metres (default: 2.5,5,7.5,10)")
+    ev.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    ev.add_argument(
+        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
+    )
+    ev.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
+    ev.add_argument("--workers", type=int, default=1, help="episodes run in parallel processes (default: 1)")
+    ev.add_argument("--seed", type=int, default=0, help="episode i at every radius uses seed SEED+i (default: 0)")
+    ev.add_argument("--out", default="outputs/eval", help="output folder; a folder with episodes.jsonl is resumed")
+    ev.add_argument(
+        "--timeout", type=float, default=1800.0, help="wall-clock seconds one episode may take (default: 1800)"
+    )
+    ev.add_argument("--maps", action="store_true", help="also write each episode's report.json and map.png")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
     return parser
 
 
@@ -181,6 +198,72 @@ def _cmd_bench(args) -> int:
     return EXIT_OK
 
 
+def _cmd_eval(args) -> int:
+    from pathlib import Path
+
+    from anywherevla.eval.evaluate import (
+        EPISODES_FILE,
+        FIGURE,
+        INSTRUCTION_VARIANTS,
+        SUMMARY_JSON,
+        SUMMARY_MD,
+        parse_radii,
+        plan_episodes,
+        read_records,
+        record_key,
+        run_evaluation,
+        summary_markdown,
+        write_outputs,
+    )
+    from anywherevla.sim.world import load_world, resolve_world_path
+    from anywherevla.task import TaskParseError, parse_instruction
+
+    def bad(message: str) -> int:
+        print(f"anywherevla eval: {message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+    try:
+        radii = parse_radii(args.radii)
+    except ValueError as err:
+        return bad(str(err))
+    if args.episodes < 1:
+        return bad(f"--episodes must be >= 1, got {args.episodes}")
+    if args.workers < 1:
+        return bad(f"--workers must be >= 1, got {args.workers}")
+    if not args.timeout > 0:
+        return bad(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
+    world = load_world(args.world)  # an unknown world or a bad file is refused here (exit 2)
+    is_file = Path(args.world).suffix in (".yaml", ".yml") or Path(args.world).exists()
+    world_arg = str(resolve_world_path(args.world).resolve()) if is_file else args.world  # records name the world
+    for text in INSTRUCTION_VARIANTS:
+        try:
+            parse_instruction(text, room_names=[room.name for room in world.rooms])
+        except TaskParseError as err:
+            return bad(f"the command {text!r} does not parse for {world.name}: {err}")
+    if args.policy != "scripted" and not Path(args.policy).is_dir():
+        return bad(f"--policy {args.policy!r} is neither 'scripted' nor a checkpoint folder")
+    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, args.policy, args.pose_source)
+    out = Path(args.out)
+    planned = {s.key for s in specs}
+    other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {args.policy}
+    if other:
+        return bad(
+            f"{out / EPISODES_FILE} holds these episodes run with --policy {sorted(map(str, other))[0]!r}; "
+            "use the same policy to resume or another --out"
+        )
+    try:
+        records = run_evaluation(
+            specs, out, workers=args.workers, timeout_s=args.timeout, show_progress=not args.quiet, save_maps=args.maps
+        )
+    except KeyboardInterrupt:
+        print(f"anywherevla eval: interrupted; the same command resumes from {out / EPISODES_FILE}", file=sys.stderr)
+        return 130
+    summary = write_outputs(records, out)
+    print(summary_markdown(summary))
+    print(f"wrote {', '.join(str(out / f) for f in (EPISODES_FILE, SUMMARY_JSON, SUMMARY_MD, FIGURE))}", file=sys.stderr)
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
@@ -194,6 +277,7 @@ def main(argv: list[str] | None = None) -> int:
             "parse": _cmd_parse,
             "run": _cmd_run,
             "bench": _cmd_bench,
+            "eval": _cmd_eval,
         }[args.command](args)
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)

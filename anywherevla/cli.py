@@ -260,7 +260,9 @@ def _cmd_eval(args) -> int:
         return 130
     summary = write_outputs(records, out)
     print(summary_markdown(summary))
-    print(f"wrote {', '.join(str(out / f) for f in (EPISODES_FILE, SUMMARY_JSON, SUMMARY_MD, FIGURE))}", file=sys.stderr)
+    print(
+        f"wrote {', '.join(str(out / f) for f in (EPISODES_FILE, SUMMARY_JSON, SUMMARY_MD, FIGURE))}", file=sys.stderr
+    )
     return EXIT_OK
 
 

@@ -309,8 +309,14 @@ class _Progress:
     def __enter__(self):
         if self.enabled:
             from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-            from rich.progress import TimeRemainingColumn
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
 
             self._progress = Progress(
                 TextColumn("episodes"),
@@ -369,7 +375,11 @@ def summarize(records: list[dict]) -> dict:
     alive = list(range(n))
     for m in MODULES:
         hits = [i for i in alive if flags[i][m]]
-        module_counts[m] = {"succeeded": sum(f[m] for f in flags), "reached": len(alive), "succeeded_reached": len(hits)}
+        module_counts[m] = {
+            "succeeded": sum(f[m] for f in flags),
+            "reached": len(alive),
+            "succeeded_reached": len(hits),
+        }
         reached[m] = _rate(len(hits), len(alive))
         alive = hits
     by_radius: dict = {}
@@ -435,8 +445,9 @@ def summary_markdown(summary: dict) -> str:
     lines = [
         f"# Evaluation: {', '.join(summary['worlds'])}, policy {', '.join(summary['policies'])}",
         "",
-        f"{n} episodes (R_e {radii}; seeds {seed_text} at every radius; the command's phrasings cycled by "
-        "episode index). Simulator, simulated detector with its default noise; the paper's numbers are "
+        f"{n} episode{'s' if n != 1 else ''} (R_e {radii}; seeds {seed_text} at every radius; the command's "
+        "phrasings cycled by episode index). Simulator, simulated detector with its default noise; the "
+        "paper's numbers are "
         "from 50 trials on the real robot.",
         "",
         "## Success by module",
@@ -453,9 +464,10 @@ def summary_markdown(summary: dict) -> str:
         )
     ok = round((summary["overall_sr"] or 0) * n)
     lines += [
-        f"| **overall** | {OVERALL_DEFINITION} | **{_pct(summary['overall_sr'])}** ({ok}/{n}) | | **{_pct(PAPER_OVERALL_SR)}** |",
+        f"| **overall** | {OVERALL_DEFINITION} | **{_pct(summary['overall_sr'])}** ({ok}/{n}) | "
+        f"| **{_pct(PAPER_OVERALL_SR)}** |",
         "",
-        "\"Episodes that reached it\": those whose earlier modules in the table all succeeded (the paper's "
+        '"Episodes that reached it": those whose earlier modules in the table all succeeded (the paper\'s '
         "rates multiply to its overall rate this way).",
         "",
         "## Episode time by radius (simulated seconds)",
@@ -489,8 +501,10 @@ def plot_time_vs_radius(records: list[dict], path: Path, title: str | None = Non
     radii = sorted({float(r["radius_m"]) for r in records})
     spacing = min(np.diff(radii)) if len(radii) > 1 else 1.0
     untimed = 0
-    for success, style in ((True, dict(marker="o", color="tab:green", label="success")),
-                           (False, dict(marker="x", color="tab:red", label="failure"))):
+    for success, style in (
+        (True, dict(marker="o", color="tab:green", label="success")),
+        (False, dict(marker="x", color="tab:red", label="failure")),
+    ):
         xs, ys = [], []
         for r in records:
             if bool(r.get("success")) != success:
@@ -509,18 +523,26 @@ def plot_time_vs_radius(records: list[dict], path: Path, title: str | None = Non
     ax.plot(radii, means, "-s", color="black", lw=1.2, ms=5, label="mean")
     bounds = [(r, s) for r, s in PAPER_TIME_S.items() if radii and min(radii) - spacing <= r <= max(radii) + spacing]
     if bounds:
-        ax.scatter(*zip(*bounds), marker="_", s=600, color="tab:blue", linewidths=2,
-                   label="paper: < 133 s mean at 5 m, < 10 min at 10 m")
+        ax.scatter(
+            *zip(*bounds, strict=True),
+            marker="_",
+            s=600,
+            color="tab:blue",
+            linewidths=2,
+            label="paper: < 133 s mean at 5 m, < 10 min at 10 m",
+        )
     ax.set_xlabel("exploration radius R_e (m)")
     ax.set_ylabel("episode time (simulated s)")
     ax.set_xticks(radii)
+    if radii:
+        ax.set_xlim(min(radii) - 0.5 * spacing, max(radii) + 0.5 * spacing)
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     heading = title or "episode time against exploration radius"
     if untimed:
         heading += f" ({untimed} episode{'s' if untimed > 1 else ''} without a time not shown)"
     ax.set_title(heading, fontsize=10)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -535,13 +557,15 @@ def write_outputs(records: list[dict], out_dir: Path) -> dict:
     summary = summarize(records)
     (out_dir / SUMMARY_JSON).write_text(json.dumps(summary, indent=2))
     (out_dir / SUMMARY_MD).write_text(summary_markdown(summary))
-    title = f"{', '.join(summary['worlds'])}, {summary['episodes']} episodes"
+    n = summary["episodes"]
+    policy = summary["policies"][0] if len(summary["policies"]) == 1 else "mixed"
+    title = f"{', '.join(summary['worlds'])}, {policy} policy, {n} episode{'s' if n != 1 else ''}"
     plot_time_vs_radius(records, out_dir / FIGURE, title=title)
     return summary
 
 
 def parse_radii(text: str) -> list[float]:
-    """"2.5,5,7.5,10" -> [2.5, 5.0, 7.5, 10.0]; ValueError naming the bad entry otherwise."""
+    """Radii from text: "2.5,5,7.5,10" -> [2.5, 5.0, 7.5, 10.0]; ValueError naming the bad entry otherwise."""
     radii = []
     for part in text.split(","):
         part = part.strip()

@@ -79,7 +79,7 @@ def test_the_bottle_from_the_table_is_the_one_picked(two_bottles_file, tmp_path)
 
 
 def test_a_second_command_reuses_the_map(tmp_path):
-    session = open_session("apartment", seed=1, radius_m=5.0, pose_source="sim_truth")
+    session = open_session("apartment", seed=2, radius_m=5.0, pose_source="sim_truth")
     try:
         first = run_instruction(session, parse_instruction("find the bottle"))
         assert first["success"] and first["phases"][0]["reason"] == "target found"

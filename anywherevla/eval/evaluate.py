@@ -188,7 +188,11 @@ def run_episode(spec: EpisodeSpec, maps_dir: Path | None = None) -> dict:
 
 
 def _worker(spec_fields: dict, conn, log_path: str, maps_dir: str | None) -> None:
-    """Entry point of a worker process: output to its log file, the report (or the error) down the pipe."""
+    """Entry point of a worker process: output to its log file, the report (or the error) down the pipe.
+    Ctrl-C is the parent's to handle (it stops the workers and keeps what was recorded)."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     log = open(log_path, "a", buffering=1)  # noqa: SIM115 (lives as long as the process)
     os.dup2(log.fileno(), 1)
     os.dup2(log.fileno(), 2)
@@ -244,7 +248,11 @@ def run_evaluation(
     planned = {s.key for s in specs}
     successes = sum(bool(r.get("success")) for r in read_records(path) if record_key(r) in planned)
 
-    with _Progress(len(specs), len(specs) - len(todo), successes, enabled=show_progress) as bar, open(path, "a") as fh:
+    with (
+        _Progress(len(specs), len(specs) - len(todo), successes, enabled=show_progress) as bar,
+        open(path, "a") as fh,
+        _terminate_as_interrupt(),
+    ):
         try:
             while todo or running:
                 while todo and len(running) < workers:
@@ -278,6 +286,26 @@ def run_evaluation(
                 proc.join()
                 receiver.close()
     return [r for r in read_records(path) if record_key(r) in planned]
+
+
+@contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM (a `kill`) stops the run the way Ctrl-C does, so the workers are not left running."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _collect(receiver, proc, spec: EpisodeSpec, t0: float, timeout_s: float) -> dict | None:

@@ -8,7 +8,8 @@ command line (or a `--config_path` file) does not set them, the paper's defaults
 
 - `--dataset.fps=15`;
 - with `--robot.type=hermesbot_sim`: `--robot.use_base=false`, the arm-only manipulation data set
-  (state (6,), action (6,)), and with `--teleop.type=hermesbot_expert` also `--robot.scene=pickplace`;
+  (state (6,), action (6,)), and with `--teleop.type=hermesbot_expert` also `--robot.scene=pickplace`,
+  `--dataset.episode_time_s=600` (the expert ends each episode) and `--dataset.reset_time_s=1`;
 - the three cameras (wrist, base, third_person) are the robots' own defaults.
 
 With the simulator expert, each episode ends when the expert's motion is done:
@@ -31,6 +32,10 @@ import sys
 from pathlib import Path
 
 PAPER_FPS = 15
+
+
+EXPERT_EPISODE_TIME_S = 600
+EXPERT_RESET_TIME_S = 1
 
 
 def _option(args: list[str], name: str) -> str | None:
@@ -75,6 +80,9 @@ def with_paper_defaults(args: list[str]) -> list[str]:
         defaults["robot.use_base"] = "false"
         if teleop == "hermesbot_expert":
             defaults["robot.scene"] = "pickplace"
+            # the expert ends each episode itself; the wall-clock limits only bound a stuck run
+            defaults["dataset.episode_time_s"] = str(EXPERT_EPISODE_TIME_S)
+            defaults["dataset.reset_time_s"] = str(EXPERT_RESET_TIME_S)
     return list(args) + [f"--{name}={value}" for name, value in defaults.items() if unset(name)]
 
 

@@ -9,7 +9,8 @@ same whatever the recording loop's wall-clock rate.
 Episodes: when the motion is over (and ``hold_after_s`` has passed) the expert says so through the
 recording loop's events (``exit_early``), which ``record.py`` hands over with :func:`bind_record_events`;
 on its next call, the start of LeRobot's reset period, it moves the robot to the next seeded scene and
-ends the reset period at once. Without bound events, the expert rests after each motion.
+rests. ``record.py`` gives the expert a long ``episode_time_s`` (the expert ends each episode) and a
+1 s ``reset_time_s``. Without bound events, the expert rests after each motion.
 """
 
 from __future__ import annotations
@@ -120,11 +121,12 @@ class HermesBotExpert(Teleoperator):
             raise DeviceNotConnectedError(f"{self} is not connected.")
         robot = self._robot_now()
         if self._finished:
-            # The recording loop's reset period: the next scene, and the reset period ends at once.
+            # The recording loop's reset period: the next scene; the arm rests until the next episode.
+            # (The reset period is not cut short: a flag set here could outlive a reset period that
+            # times out on the wall clock and end the next episode before its first frame.)
             robot.new_episode()
             self._trajectory = None
             self._finished = False
-            self._signal_episode_end()
             return self._action(robot, STOW_POSE_DEG)
         now = robot.clock.now()
         if self._trajectory is None:

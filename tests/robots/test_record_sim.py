@@ -29,6 +29,8 @@ def test_the_paper_defaults_fill_only_what_is_unset(tmp_path):
         "--dataset.fps=15",
         "--robot.use_base=false",
         "--robot.scene=pickplace",
+        "--dataset.episode_time_s=600",
+        "--dataset.reset_time_s=1",
     ]
     given = ["--robot.type", "hermesbot_sim", "--robot.use_base=true", "--dataset.fps=30", "--teleop.type=x"]
     assert record.with_paper_defaults(given) == given
@@ -67,8 +69,6 @@ def test_the_simulator_expert_records_two_episodes(tmp_path):
         f"--dataset.root={root}",
         "--dataset.num_episodes=2",
         f"--dataset.single_task={TASK}",
-        "--dataset.episode_time_s=60",
-        "--dataset.reset_time_s=10",
         "--dataset.push_to_hub=false",
         "--play_sounds=false",
     ]

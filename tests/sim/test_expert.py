@@ -49,9 +49,8 @@ def test_expert_puts_the_object_in_the_box_and_ends_its_episodes(pickplace_robot
             events["exit_early"] = False
             outcomes.append(object_in_box(robot.simulation, robot.pickplace.target_index))
             assert 15 * 8 < frames < 15 * 20  # one motion of about 12 s at 15 fps
-            expert.get_action()  # the reset period: the next scene, and the reset period ends at once
-            assert events["exit_early"]
-            events["exit_early"] = False
+            expert.get_action()  # the reset period: the next scene, the arm at rest
+            assert not events["exit_early"]
         assert outcomes == [True, True]
         assert seeds[0] != seeds[1] and robot.episode == 2
         assert expert.episodes_done == 2 and not expert.failures and expert.outcomes == [True, True]

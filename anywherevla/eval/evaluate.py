@@ -247,6 +247,9 @@ def run_evaluation(
     running: dict = {}  # receiving end -> (process, spec, start time)
     planned = {s.key for s in specs}
     successes = sum(bool(r.get("success")) for r in read_records(path) if record_key(r) in planned)
+    if todo and path.exists() and path.stat().st_size and not path.read_bytes().endswith(b"\n"):
+        with open(path, "a") as fh:  # a line cut off by an interruption: the next record starts a line of its own
+            fh.write("\n")
 
     with (
         _Progress(len(specs), len(specs) - len(todo), successes, enabled=show_progress) as bar,

@@ -147,6 +147,13 @@ def test_records_resume_and_a_cut_off_line(tmp_path):
     done = run_evaluation(specs, tmp_path, workers=2, show_progress=False)
     assert path.read_text() == before
     assert sorted(r["seed"] for r in done) == [0, 1, 2]
+    # an episode missing from the file runs (here: cut off by a short timeout) and its record, appended after
+    # the cut-off line, is read back with the others
+    more = plan_episodes("apartment", [5.0], 4, seed=0)
+    got = run_evaluation(more, tmp_path, workers=1, timeout_s=0.5, show_progress=False)
+    assert sorted(r["seed"] for r in got) == [0, 1, 2, 3]
+    assert next(r for r in got if r["seed"] == 3)["failure"] == "timeout"
+    assert path.read_text().startswith(before)
     summary = write_outputs(done, tmp_path)
     assert summary["episodes"] == 3 and summary["overall_sr"] == pytest.approx(2 / 3, abs=1e-4)
     for name in ("summary.json", "summary.md", "time_vs_radius.png"):

@@ -23,7 +23,10 @@ from anywherevla.task import NamedRoom, TaskGraph
 
 MODULE_DEFINITIONS = {
     "slam": "the localisation error stayed under 0.2 m for the whole episode",
-    "exploration": "the target was found, and it lies within R_e of where the command was given",
+    "exploration": (
+        "the target was found, and it lies within R_e of where the command was given (on a support surface "
+        "whose nearest point is within R_e, the rule the objects are placed by)"
+    ),
     "navigation": "the approach pose was reached",
     "detection": "the target was detected with the right class within 0.3 m of its true position",
     "manipulation": "the object ended inside the blue box",
@@ -146,7 +149,7 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
             "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
             "error_m": None if error is None else round(error, 4),
         }
-    out["modules"] = _modules(session, graph, report, truth_xyz, error, errors_before, true_start)
+    out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
     if out_dir is not None:
         import json
@@ -209,14 +212,21 @@ def _in_box(sim, graph) -> bool:
     return any(object_in_box(sim, i) for i in _candidates(sim, graph))
 
 
-def _modules(session, graph, report, truth_xyz, error, errors_before, true_start) -> dict:
+def _within_radius(sim, truth_index, true_start, radius_m: float) -> bool:
+    """The target lies within R_e of the start the way World.randomized places objects: the nearest point of
+    the footprint of the furniture it stands on within R_e (a bottle at the far end of a long counter counts)."""
+    from anywherevla.sim.world import _distance_to_polygon
+
+    support = sim.world.furniture_by_name(sim.world.objects[truth_index].on)
+    return _distance_to_polygon(np.array([true_start.x, true_start.y]), support.footprint()) <= radius_m
+
+
+def _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start) -> dict:
     sim = session.robot.simulation
     explore = report.phase("explore")
     approach = report.phase("approach")
     errors = session.pose_errors_m[errors_before:]
-    within = truth_xyz is not None and math.hypot(truth_xyz[0] - true_start.x, truth_xyz[1] - true_start.y) <= (
-        session.radius_m
-    )
+    within = truth_index is not None and _within_radius(sim, truth_index, true_start, session.radius_m)
     modules = {
         "slam": bool(errors) and max(errors) < SLAM_MAX_ERROR_M,
         "exploration": bool(explore and explore.success and within),

@@ -528,7 +528,7 @@ def plot_time_vs_radius(records: list[dict], path: Path, title: str | None = Non
     import matplotlib.pyplot as plt
     import numpy as np
 
-    fig, ax = plt.subplots(figsize=(7.0, 4.5), dpi=120)
+    fig, ax = plt.subplots(figsize=(8.0, 4.5), dpi=120)
     radii = sorted({float(r["radius_m"]) for r in records})
     spacing = min(np.diff(radii)) if len(radii) > 1 else 1.0
     untimed = 0
@@ -567,13 +567,14 @@ def plot_time_vs_radius(records: list[dict], path: Path, title: str | None = Non
     ax.set_xticks(radii)
     if radii:
         ax.set_xlim(min(radii) - 0.5 * spacing, max(radii) + 0.5 * spacing)
-    ax.set_ylim(bottom=0)
+    tops = [float(r["time_s"]) for r in records if r.get("time_s") is not None] + [s for _, s in bounds]
+    ax.set_ylim(0, 1.1 * max(tops) if tops else 1.0)
     ax.grid(alpha=0.3)
     heading = title or "episode time against exploration radius"
     if untimed:
         heading += f" ({untimed} episode{'s' if untimed > 1 else ''} without a time not shown)"
     ax.set_title(heading, fontsize=10)
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

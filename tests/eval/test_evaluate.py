@@ -198,7 +198,8 @@ def test_resume_refuses_another_policy(tmp_path, capsys):
 def test_one_real_episode_through_the_cli(tmp_path, capsys):
     # seed 0 at R_e = 2.5 m: a short episode in apartment (about 37 simulated s)
     args = ["eval", "--episodes", "1", "--radii", "2.5", "--workers", "1", "--seed", "0", "--out", str(tmp_path)]
-    assert main([*args, "--quiet"]) == 0
+    assert main([*args, "--quiet", "--maps"]) == 0
+    assert (tmp_path / "episodes" / "r2.5_s0" / "map.png").stat().st_size > 10_000
     lines = (tmp_path / "episodes.jsonl").read_text().splitlines()
     assert len(lines) == 1
     rec = json.loads(lines[0])

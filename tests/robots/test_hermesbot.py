@@ -89,8 +89,9 @@ def test_drives_the_arm_and_the_base_through_lerobot_calls(rig):
         target = {f"{m}.pos": obs[f"{m}.pos"] for m in MOTORS} | {"shoulder_pan.pos": obs["shoulder_pan.pos"] + 30}
         sent = robot.send_action(target | {"x.vel": 0.2, "theta.vel": 0.0})
         assert sent["shoulder_pan.pos"] == pytest.approx(obs["shoulder_pan.pos"] + 10, abs=1e-6)
-        goal_steps = arm.query("word", SO101_IDS["shoulder_pan"], GOAL_POS)
-        assert goal_steps == pytest.approx(degrees_to_steps("shoulder_pan", sent["shoulder_pan.pos"]), abs=1)
+        # a sync write has no reply: the emulated bus may take a moment to process it on a busy machine
+        expected = degrees_to_steps("shoulder_pan", sent["shoulder_pan.pos"])
+        assert wait_until(lambda: abs(arm.query("word", SO101_IDS["shoulder_pan"], GOAL_POS) - expected) <= 1, 2)
         assert wait_until(lambda: abs(robot.get_observation()["shoulder_pan.pos"] - sent["shoulder_pan.pos"]) < 0.5, 2)
 
         # x.vel in m/s and theta.vel in deg/s reach the wheels; odometry follows.

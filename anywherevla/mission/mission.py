@@ -40,6 +40,7 @@ from anywherevla.policies.pick_place import PickPlaceError, base_frame
 from anywherevla.robots.hermesbot_description import MOTORS, STOW_POSE_DEG
 from anywherevla.robots.interface import Pose2D
 from anywherevla.task import Grounder, NamedRoom, TaskGraph
+from anywherevla.task.grounding import room_matches
 
 logger = logging.getLogger(__name__)
 
@@ -316,7 +317,7 @@ class Mission:
         if destination.kind == "user":
             goal = (command_pose.x, command_pose.y)
         else:
-            room = next((r for r in self.grounder.rooms if r.name == destination.name), None)
+            room = next((r for r in self.grounder.rooms if room_matches(destination.name, r.name)), None)
             if room is None:
                 report.add(PhaseResult("deliver", False, 0.0, f"no room named {destination.name!r} in the floor plan"))
                 return False

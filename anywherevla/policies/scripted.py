@@ -129,12 +129,11 @@ class ScriptedGraspPolicy:
         )
         if len(points) < c.refine_min_points:
             return Refinement(estimate, estimate, False, f"{len(points)} depth points near the estimate", len(points))
-        best_points = points
-        refined = self._center_from_surface(best_points, frame.camera_to_base[:3, 3])
+        refined = self._center_from_surface(points, frame.camera_to_base[:3, 3])
         shift = float(np.linalg.norm(refined - estimate))
         if shift > c.refine_max_shift_m:
-            return Refinement(estimate, estimate, False, f"refined position {shift:.2f} m away", len(best_points))
-        return Refinement(estimate, refined, True, "ok", len(best_points))
+            return Refinement(estimate, estimate, False, f"refined position {shift:.2f} m away", len(points))
+        return Refinement(estimate, refined, True, "ok", len(points))
 
     def _center_from_surface(self, points: np.ndarray, camera_xyz: np.ndarray) -> np.ndarray:
         """The object's centre from the points of its visible surface: the middle of its height, and its
@@ -144,9 +143,7 @@ class ScriptedGraspPolicy:
         sight = points[:, :2].mean(axis=0) - camera_xyz[:2]
         sight /= max(np.linalg.norm(sight), 1e-9)
         across = np.array([-sight[1], sight[0]])
-        lateral = points[:, :2] @ across
-        half_width = 0.5 * float(np.percentile(lateral, q) - np.percentile(lateral, 100 - q))
+        right, left = np.percentile(points[:, :2] @ across, [q, 100 - q])
         front = float(np.percentile(points[:, :2] @ sight, 100 - q))
-        center_across = 0.5 * float(np.percentile(lateral, q) + np.percentile(lateral, 100 - q))
-        xy = sight * (front + half_width) + across * center_across
+        xy = sight * (front + 0.5 * (right - left)) + across * (0.5 * (right + left))
         return np.array([xy[0], xy[1], 0.5 * (top + bottom)])

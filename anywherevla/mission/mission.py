@@ -33,7 +33,6 @@ from anywherevla.navigation.approach import ApproachConfig, approach_pose
 from anywherevla.navigation.exploration.explorer import Explorer, ExplorerConfig
 from anywherevla.navigation.mapping.mapper import Mapper
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
-from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.navigator import Navigator, NavigatorConfig
 from anywherevla.perception.close_look import object_points_near
 from anywherevla.policies.pick_place import PickPlaceError, base_frame
@@ -203,7 +202,7 @@ class Mission:
         for attempt in range(c.approach_attempts):
             snapshot = self.mapper.snapshot()
             pose = self.mapper.pose
-            costmap = Costmap.from_snapshot(snapshot, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
+            costmap = self.navigator.build_costmap(pose, snapshot)
             field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
 
             def path_check(xy: np.ndarray, field_=field_) -> np.ndarray:

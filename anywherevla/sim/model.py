@@ -36,6 +36,8 @@ from anywherevla.sim.world import COLORS, FURNITURE_TYPES, OBJECT_CLASSES, World
 CAMERA_WIDTH, CAMERA_HEIGHT = 640, 480
 NAV_HFOV_DEG, NAV_VFOV_DEG = 87.0, 58.0
 VLA_CAMERAS = ("wrist", "base", "third_person")
+# A walking person's body: a capsule this wide
+PERSON_RADIUS_M = 0.2
 
 
 def nav_camera_intrinsics() -> np.ndarray:
@@ -119,7 +121,8 @@ def build_mjcf(world: World, geometry: HermesBotGeometry | None = None, timestep
         x, y = person.waypoints[0]
         body.append(
             f'<body name="person_{k}" mocap="true" pos="{_v((x, y, 0.0))}">'
-            f'<geom name="person_{k}_body" type="capsule" fromto="0 0 0.25 0 0 1.45" size="0.2" rgba="0.3 0.4 0.6 1" {static}/>'
+            f'<geom name="person_{k}_body" type="capsule" fromto="0 0 0.25 0 0 1.45" size="{PERSON_RADIUS_M}" '
+            f'rgba="0.3 0.4 0.6 1" {static}/>'
             f'<geom name="person_{k}_head" type="sphere" pos="0 0 1.62" size="0.11" rgba="0.9 0.75 0.6 1" {static}/>'
             f"</body>"
         )

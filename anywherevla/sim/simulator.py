@@ -13,7 +13,7 @@ import numpy as np
 
 from anywherevla.robots.hermesbot_description import ARM_JOINTS, STOW_POSE_DEG, HermesBotGeometry
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, angle_wrap
-from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, build_mjcf, nav_camera_intrinsics
+from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH, PERSON_RADIUS_M, build_mjcf, nav_camera_intrinsics
 from anywherevla.sim.params import SimulationParams
 from anywherevla.sim.sensors import (
     CameraRenderer,
@@ -21,7 +21,7 @@ from anywherevla.sim.sensors import (
     mujoco_camera_to_optical,
     noisy_depth,
 )
-from anywherevla.sim.world import World
+from anywherevla.sim.world import ROBOT_RADIUS_M, World
 
 
 class HermesBotSimulation:
@@ -100,6 +100,7 @@ class HermesBotSimulation:
         self._cmd_time = -math.inf
         self._vel = np.zeros(2)  # ramped (v, w) sent to the servos
         self._odom = np.zeros(3)
+        self._walked = np.zeros(len(self.world.people))  # metres each person has walked
         self.collision_steps = 0
         self._measured_velocity = (0.0, 0.0)
         self.set_arm_targets(STOW_POSE_DEG)
@@ -251,9 +252,17 @@ class HermesBotSimulation:
             self.collision_steps += 1
 
     def _move_people(self) -> None:
-        t = self.data.time
-        for person, mocap in zip(self.world.people, self._person_mocap, strict=True):
-            self.data.mocap_pos[mocap] = _ping_pong(person.waypoints, person.speed_mps, t)
+        """Each person walks on unless the robot's base is within its stop distance of the way ahead."""
+        dt = self.model.opt.timestep
+        base = np.array([self.data.qpos[self._qpos_base[0]], self.data.qpos[self._qpos_base[1]]])
+        for k, (person, mocap) in enumerate(zip(self.world.people, self._person_mocap, strict=True)):
+            walked = self._walked[k]
+            if person.stop_distance_m > 0:
+                ahead = (_ping_pong(person.waypoints, walked + f * person.stop_distance_m) for f in (0.5, 1.0))
+                if min(np.hypot(*(a[:2] - base)) for a in ahead) < PERSON_RADIUS_M + ROBOT_RADIUS_M:
+                    continue  # the robot is in the way: stand
+            self._walked[k] = walked + person.speed_mps * dt
+            self.data.mocap_pos[mocap] = _ping_pong(person.waypoints, self._walked[k])
 
     # ----- sensors --------------------------------------------------------------------------------
     def lidar_to_base(self) -> np.ndarray:
@@ -311,14 +320,14 @@ class HermesBotSimulation:
             self._renderer = None
 
 
-def _ping_pong(waypoints, speed_mps: float, t: float) -> np.ndarray:
-    """Position of a person walking the waypoints back and forth at constant speed."""
+def _ping_pong(waypoints, walked_m: float) -> np.ndarray:
+    """Position of a person who has walked ``walked_m`` along the waypoints, back and forth."""
     pts = np.asarray(waypoints, dtype=float)
     seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     total = seg.sum()
     if total <= 0:
         return np.array([*pts[0], 0.0])
-    s = (speed_mps * t) % (2 * total)
+    s = walked_m % (2 * total)
     s = s if s <= total else 2 * total - s
     k = int(np.searchsorted(np.cumsum(seg), s, side="right"))
     k = min(k, len(seg) - 1)

@@ -182,8 +182,13 @@ class RobotStart:
 
 @dataclass(frozen=True)
 class Person:
+    """Someone walking the waypoints back and forth. A person stops while the robot's base is within
+    ``stop_distance_m`` of the way just ahead (people do not walk into a robot standing in their way;
+    they do not step aside either); 0 walks on regardless."""
+
     waypoints: tuple[tuple[float, float], ...]
     speed_mps: float = 0.8
+    stop_distance_m: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -325,7 +330,7 @@ _FURNITURE_KEYS = {"name", "type", "center", "size_m", "yaw_deg"}
 _OBJECT_KEYS = {"class", "on", "offset_m", "color", "name"}
 _ROBOT_KEYS = {"start"}
 _START_KEYS = {"xy", "yaw_deg"}
-_PERSON_KEYS = {"waypoints", "speed_mps"}
+_PERSON_KEYS = {"waypoints", "speed_mps", "stop_distance_m"}
 
 
 def builtin_worlds() -> list[str]:
@@ -489,7 +494,10 @@ def _parse_person(v: _Validator, data, i, rooms) -> Person:
     for k, p in enumerate(points):
         if not any(r.contains(p) for r in rooms):
             v.fail(entry, f"waypoint {k} {list(p)} is outside every room")
-    return Person(points, v.positive(data.get("speed_mps", 0.8), f"{entry}.speed_mps"))
+    stop = data.get("stop_distance_m", 0.3)
+    if not isinstance(stop, int | float) or isinstance(stop, bool) or not math.isfinite(stop) or stop < 0:
+        v.fail(f"{entry}.stop_distance_m", f"must be a number of metres >= 0 (0: never stops), got {stop!r}")
+    return Person(points, v.positive(data.get("speed_mps", 0.8), f"{entry}.speed_mps"), float(stop))
 
 
 def _check_robot_start(v: _Validator, world: World) -> None:

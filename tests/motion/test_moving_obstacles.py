@@ -105,9 +105,27 @@ def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
         )
         tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
     assert tracker.moving_tracks() == []
-    assert tracker.keep_outs() == []
     # the stool on free cells is tracked (it could start moving), the one on occupied cells and the walls are not
     assert len(tracker.tracks) == 1 and np.linalg.norm(tracker.tracks[0].position - free_stool) < 0.15
+    # standing: its disc is kept out (its cells in the grid are given back as a trail), nothing ahead of it
+    (keep_out,) = tracker.keep_outs()
+    assert keep_out.speed_mps == 0.0 and keep_out.contains(free_stool + [0.4, 0.0])
+    assert not keep_out.contains(free_stool + [1.0, 0.0])
+    assert keep_out.time_to_reach(free_stool + [0.4, 0.0]) == 0.0
+    assert np.isinf(keep_out.time_to_reach(free_stool + [1.0, 0.0]))
+
+
+def test_time_until_a_walking_obstacle_reaches_a_point():
+    # at (2, 2) walking +x at 0.8 m/s; keep-out radius 0.5
+    keep_out = KeepOut(np.array([2.0, 2.0]), np.array([8.0, 2.0]), 0.5, 0.8, np.array([2.0, 2.0]))
+    points = np.array([[6.0, 2.0], [6.0, 2.3], [20.0, 2.0], [2.2, 2.0], [1.0, 2.0], [6.0, 2.6], [1.7, 2.0]])
+    t = keep_out.time_to_reach(points)
+    assert t[0] == pytest.approx((4.0 - 0.5) / 0.8)  # straight ahead: when its disc's front gets there
+    assert t[1] == pytest.approx((4.0 - 0.4) / 0.8)  # 0.3 m aside: the disc's chord is shorter
+    assert t[2] == pytest.approx((18.0 - 0.5) / 0.8)  # its line goes on past the sweep
+    assert t[3] == 0.0  # inside it now
+    assert np.isinf(t[4]) and np.isinf(t[5])  # behind it, beside its line
+    assert t[6] == 0.0  # just behind its centre, still under its disc
 
 
 def test_disabled_tracker_does_nothing():

@@ -303,7 +303,7 @@ rooms:
 robot:
   start: {xy: [1.0, 4.0], yaw_deg: 0}
 people:
-  - {waypoints: [[4.0, 0.8], [4.0, 7.2]], speed_mps: 0.4}
+  - {waypoints: [[4.0, 0.8], [4.0, 7.2]], speed_mps: 0.4, stop_distance_m: 0}  # walks blind
 """
 
 
@@ -334,7 +334,7 @@ doors:
 robot:
   start: {xy: [9.5, 1.0], yaw_deg: 180}
 people:
-  - {waypoints: [[1.0, 1.0], [11.0, 1.0]], speed_mps: 0.8}
+  - {waypoints: [[1.0, 1.0], [11.0, 1.0]], speed_mps: 0.8, stop_distance_m: 0}  # walks blind
 """
 
 

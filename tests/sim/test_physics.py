@@ -123,3 +123,22 @@ def test_collisions_with_walls_are_counted(room_sim):
         sim.set_base_velocity(0.3, 0.0)
         sim.step(0.1)
     assert sim.collision_steps > 0
+
+
+@pytest.mark.parametrize("stop_distance_m", [0.3, 0.0])
+def test_a_person_stops_for_the_robot_in_the_way_unless_told_to_walk_blind(stop_distance_m):
+    person = {"waypoints": [[0.5, 2.0], [5.5, 2.0]], "speed_mps": 0.8, "stop_distance_m": stop_distance_m}
+    sim = HermesBotSimulation(parse_world(one_room_world(people=[person])))  # the robot stands at (2, 2)
+    try:
+        sim.step(3.0)
+        person_x = float(sim.data.mocap_pos[0][0])
+        if stop_distance_m > 0:
+            assert sim.collision_steps == 0
+            # body (0.2) + robot (0.28) + at most the stop distance apart, and standing there
+            assert 2.0 - 0.48 - 0.3 - 0.01 <= person_x <= 2.0 - 0.48
+            sim.step(1.0)
+            assert float(sim.data.mocap_pos[0][0]) == pytest.approx(person_x)
+        else:
+            assert sim.collision_steps > 0  # it walks into the robot
+    finally:
+        sim.close()

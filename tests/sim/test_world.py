@@ -53,6 +53,14 @@ def test_unknown_key_is_named():
     assert err.source == "bad.yaml" and "furniture[0]" in err.entry and "colour" in err.reason
 
 
+def test_person_stop_distance_must_be_metres():
+    person = {"waypoints": [[1, 1], [5, 1]], "stop_distance_m": -1}
+    err = _error(one_room_world(people=[person]))
+    assert err.entry == "people[0].stop_distance_m" and ">= 0" in err.reason
+    world = parse_world(one_room_world(people=[{"waypoints": [[1, 1], [5, 1]]}]))
+    assert world.people[0].stop_distance_m == 0.3
+
+
 def test_unknown_top_level_key():
     err = _error(one_room_world(lights=[]))
     assert "lights" in err.reason

@@ -5,8 +5,9 @@ at 0.3 m/s at most walks into it unless the base steps aside in time. Each new s
 
 1. dynamic points: LiDAR returns inside the height band (what the body would hit) that fall on cells
    the grid has mostly held free since it first observed them (``static_fraction``: walls and furniture
-   are occupied nearly all the time, floor a person walks over only while it is there), not next to a
-   mostly-occupied cell (grazing beams make wall cells flicker), and off the robot's own body;
+   are occupied nearly all the time, floor a person walks over only while it is there), not within
+   ``static_margin_cells`` of a mostly-occupied cell (a wall's face cells, hit from one side only and
+   grazed by beams, are occupied less than half the time), and off the robot's own body;
 2. clusters: those points binned into ``cluster_cell_m`` cells, 8-connected with a one-cell gap
    allowed; a cluster needs ``min_cluster_points`` points and may not be larger than a person;
 3. tracks: each cluster joins the nearest track within ``association_gate_m`` (else starts one); the
@@ -50,6 +51,8 @@ class MovingObstacleConfig:
     # A cell is static structure when the grid held it occupied in more than this fraction of the scans
     # since it first observed it; cells observed fewer times than min_observations are not judged
     static_fraction: float = 0.5
+    # Points this many cells (or fewer) from a static cell are structure too
+    static_margin_cells: int = 2
     min_observations: int = 5
     # Clustering of the dynamic points
     cluster_cell_m: float = 0.10
@@ -71,6 +74,8 @@ class MovingObstacleConfig:
     horizon_s: float = 8.0
     max_sweep_m: float = 6.0
     margin_m: float = 0.05
+    # ... and this far behind it: the robot does not tail a person who may stop or turn round
+    rear_m: float = 0.0
     # Trail: occupied cells within the track's radius plus this of its positions over trail_s are freed
     trail_s: float = 3.0
     trail_margin_m: float = 0.12
@@ -114,12 +119,34 @@ class Track:
 
 @dataclass(frozen=True)
 class KeepOut:
-    """A capsule: segment ``start`` -> ``end`` (world x, y), half-width ``radius_m`` (robot centre excluded)."""
+    """A capsule: segment ``start`` -> ``end`` (world x, y), half-width ``radius_m`` (robot centre excluded).
+
+    ``position``: where the obstacle is now (default ``start``); it walks toward ``end`` at ``speed_mps``
+    (a standing obstacle: ``start == end``, speed 0)."""
 
     start: np.ndarray
     end: np.ndarray
     radius_m: float
     speed_mps: float
+    position: np.ndarray | None = None
+
+    def time_to_reach(self, xy) -> np.ndarray:
+        """(...,) seconds until the obstacle's disc (``radius_m``), walking on along its line at its speed,
+        first covers each point: 0 where it covers it now, inf where it never will (beside its line, or
+        behind it). The line goes on past ``end``: a refuge must stay clear after the horizon too."""
+        xy = np.asarray(xy, dtype=np.float64)
+        here = self.start if self.position is None else np.asarray(self.position, dtype=np.float64)
+        rel = xy - here
+        d = self.end - self.start
+        n = float(np.hypot(*d))
+        if n < 1e-9 or self.speed_mps <= 0:
+            return np.where(np.linalg.norm(rel, axis=-1) < self.radius_m, 0.0, np.inf)
+        u = d / n
+        along = rel @ u
+        across = rel @ np.array([-u[1], u[0]])
+        half_chord = np.sqrt(np.maximum(self.radius_m**2 - across**2, 0.0))
+        on_line = (np.abs(across) < self.radius_m) & (along + half_chord >= 0.0)
+        return np.where(on_line, np.maximum(along - half_chord, 0.0) / self.speed_mps, np.inf)
 
     def distance(self, xy) -> np.ndarray:
         """(..., 2) world points -> (...,) distance to the segment."""
@@ -200,17 +227,20 @@ class MovingObstacleTracker:
         self._occupied += snapshot.occupancy == OCCUPIED
 
     def _may_move(self, xy: np.ndarray) -> np.ndarray:
-        """Points on cells that are not static structure, nor next to any."""
+        """Points on cells that are not static structure, nor within ``static_margin_cells`` of any."""
         if self._resolution is None or self._observed.size == 0 or len(xy) == 0:
             return np.zeros(len(xy), dtype=bool)
         rc = np.floor(xy[:, ::-1] / self._resolution).astype(np.int64) - self._origin
         h, w = self._observed.shape
-        out = (rc[:, 0] >= 1) & (rc[:, 0] < h - 1) & (rc[:, 1] >= 1) & (rc[:, 1] < w - 1)
+        c = self.config
+        m = c.static_margin_cells
+        out = (rc[:, 0] >= m) & (rc[:, 0] < h - m) & (rc[:, 1] >= m) & (rc[:, 1] < w - m)
         flat = rc[:, 0] * w + rc[:, 1]
         observed, occupied = self._observed.reshape(-1), self._occupied.reshape(-1)
-        c = self.config
-        for offset in (0, -w - 1, -w, -w + 1, -1, 1, w - 1, w, w + 1):  # the cell first: most points stop there
-            idx = flat[out] + offset
+        offsets = [(dr, dc) for dr in range(-m, m + 1) for dc in range(-m, m + 1)]
+        window = sorted(offsets, key=lambda d: max(map(abs, d)))
+        for dr, dc in window:  # the cell first, then outward: most points stop early
+            idx = flat[out] + dr * w + dc
             n_obs = observed[idx]
             out[out] = (n_obs >= c.min_observations) & (occupied[idx] <= c.static_fraction * n_obs)
         return out
@@ -309,15 +339,21 @@ class MovingObstacleTracker:
         return [tr for tr in self.tracks if tr.speed_mps >= self.config.moving_speed_mps]
 
     def keep_outs(self, now_s: float | None = None) -> list[KeepOut]:
-        """The capsules the robot's centre must stay out of, one per moving track."""
+        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead (and
+        ``rear_m`` behind it: it may stop or turn round), a standing one's disc (the grid's cells under it
+        are given back as its trail, so the disc is what keeps the planner off it)."""
         c = self.config
         out = []
-        for tr in self.moving_tracks():
+        for tr in self.tracks:
             t = tr.last_seen_s if now_s is None else now_s
-            start = tr.predicted(t)
+            radius = tr.radius_m + self.robot_radius_m + c.margin_m
+            if tr.speed_mps < c.moving_speed_mps:  # standing (or turning round): its disc
+                out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position))
+                continue
+            here = tr.predicted(t)
+            direction = tr.velocity / tr.speed_mps
             length = min(tr.speed_mps * c.horizon_s, c.max_sweep_m)
-            end = start + tr.velocity / max(tr.speed_mps, 1e-9) * length
-            out.append(KeepOut(start, end, tr.radius_m + self.robot_radius_m + c.margin_m, tr.speed_mps))
+            out.append(KeepOut(here - direction * c.rear_m, here + direction * length, radius, tr.speed_mps, here))
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:
@@ -373,6 +409,18 @@ def _realign(old: np.ndarray, old_origin: np.ndarray, origin: np.ndarray, shape)
     return out
 
 
+def keep_out_deadlines(keep_outs: list[KeepOut], costmap) -> np.ndarray:
+    """(H, W) seconds until any obstacle's disc first covers each costmap cell's centre (inf: never)."""
+    h, w = costmap.shape
+    rows, cols = np.mgrid[0:h, 0:w]
+    res = costmap.resolution_m
+    xy = np.stack([costmap.origin_xy[0] + (cols + 0.5) * res, costmap.origin_xy[1] + (rows + 0.5) * res], -1)
+    out = np.full((h, w), np.inf)
+    for k in keep_outs:
+        np.minimum(out, k.time_to_reach(xy), out=out)
+    return out
+
+
 def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np.ndarray | None:
     """(H, W) bool of the costmap's cells whose centres lie inside any keep-out (None when there are none)."""
     if not keep_outs:
@@ -396,4 +444,4 @@ def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np
     return mask
 
 
-__all__ = ["KeepOut", "MovingObstacleConfig", "MovingObstacleTracker", "Track", "keep_out_mask"]
+__all__ = ["KeepOut", "MovingObstacleConfig", "MovingObstacleTracker", "Track", "keep_out_deadlines", "keep_out_mask"]

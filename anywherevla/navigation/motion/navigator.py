@@ -34,7 +34,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -45,6 +45,7 @@ from anywherevla.navigation.motion.moving_obstacles import (
     KeepOut,
     MovingObstacleConfig,
     MovingObstacleTracker,
+    keep_out_deadlines,
     keep_out_mask,
 )
 from anywherevla.navigation.motion.planner import (
@@ -120,6 +121,20 @@ class NavigatorConfig:
     refuge_cross_penalty_m: float = 6.0
     # The refuge is kept until a keep-out covers it by more than this (estimates jitter)
     refuge_hysteresis_m: float = 0.04
+    # Time-aware refuge: a cell no obstacle's line will cross, reached before the obstacle reaches any
+    # cell on the way, at this speed (the follower slows near walls) after turning at this rate (forward
+    # or backward, whichever is the smaller turn) and this reaction time, with this much time to spare;
+    # its path costs steps at this weight (the planner's is 4: that would overstate the time through a
+    # door, 0 hugs the walls).
+    refuge_speed_mps: float = 0.2
+    refuge_turn_speed_radps: float = 0.6
+    refuge_reaction_s: float = 0.5
+    refuge_time_margin_s: float = 1.0
+    refuge_cost_weight: float = 1.0
+    # A refuge less than this outside a keep-out (a strip along a corridor wall beside a person) costs
+    # this many metres of path per metre short: a doorway or a room beside the corridor is better.
+    refuge_comfort_m: float = 0.3
+    refuge_comfort_weight: float = 10.0
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -277,6 +292,8 @@ class Navigator:
         self.planner = planner if planner is not None else GlobalPlanner(self.config.planner)
         self.follower = follower if follower is not None else RegulatedPurePursuit(self.config.follower)
         self.tracker = MovingObstacleTracker(self.config.moving_obstacles, self.config.costmap.robot_radius_m)
+        # the refuge search's own planner: its costs are path times at the refuge speed
+        self.refuge_planner = GlobalPlanner(PlannerConfig(cost_weight=self.config.refuge_cost_weight))
         self.last_plan: Plan | None = None
         self.last_costmap: Costmap | None = None
         self.evasions = 0  # times the robot stepped out of a moving obstacle's way (all navigations)
@@ -385,6 +402,8 @@ class NavigationRun:
         self.keep_outs: list[KeepOut] = []
         self.static_costmap: Costmap | None = None
         self.refuge_path: np.ndarray | None = None
+        self.refuge_safe = False  # the refuge was chosen clear of every obstacle's way (not just outside)
+        self.refuge_reverse = False  # the robot backs up to it (it lies behind)
         self.evasions = 0
 
     # -- the loop --
@@ -473,7 +492,7 @@ class NavigationRun:
                 reason = self.should_stop(self)
                 if reason:
                     return reason
-            if self._in_keep_out():
+            if self._in_keep_out() or (self.refuge_path is not None and self._threatened()):
                 self.evade()
                 checkpoint, checkpoint_s, failing_since = self.pose, self.now(), None
                 continue
@@ -533,6 +552,7 @@ class NavigationRun:
         if self.refuge_path is None or self._refuge_unsafe():
             self.refuge_path = self._refuge()
             follower.reset()
+            self.refuge_reverse = self.refuge_path is not None and _behind(self.pose, self.refuge_path)
             if self.refuge_path is not None:
                 self.evasions += 1
                 navigator.evasions += 1
@@ -547,7 +567,13 @@ class NavigationRun:
         if self.refuge_path is None:
             self.drive(0.0, 0.0)  # nowhere to go: stand still (the obstacle sees a still robot)
             return
-        v, w, status = follower.step(self.pose, self.refuge_path, self.static_costmap, None)
+        if self.refuge_reverse:  # backing up is a unicycle facing the other way: follow as that one
+            pose = self.pose
+            backward = Pose2D(pose.x, pose.y, pose.yaw + math.pi)
+            v, w, status = follower.step(backward, self.refuge_path, self.static_costmap)
+            v = -v
+        else:
+            v, w, status = follower.step(self.pose, self.refuge_path, self.static_costmap, None)
         if status in (FollowStatus.REACHED, FollowStatus.BLOCKED):
             v, w = 0.0, 0.0
         self.drive(v, w)
@@ -569,10 +595,23 @@ class NavigationRun:
         return bool(self.navigator.planner.plan(self.static_costmap, (self.pose.x, self.pose.y), self.goal_xy))
 
     def _refuge_unsafe(self) -> bool:
+        c = self.config
         end = self.refuge_path[-1]
-        return any(bool(k.contains(end, -self.config.refuge_hysteresis_m)) for k in self.keep_outs)
+        if any(bool(k.contains(end, -c.refuge_hysteresis_m)) for k in self.keep_outs):
+            return True
+        if self.refuge_safe:  # chosen clear of every obstacle's way: is it still?
+            widened = self._widened(c.refuge_margin_m - c.refuge_hysteresis_m)
+            return any(bool(np.isfinite(k.time_to_reach(end))) for k in widened)
+        return False
 
     def _refuge(self) -> np.ndarray | None:
+        """The path to a refuge: one no obstacle's way will cross, reached in time
+        (:meth:`_safe_refuge`); failing that the nearest cell outside every keep-out (cells toward the
+        obstacle cost more, and those across its way more still)."""
+        path = self._safe_refuge()
+        self.refuge_safe = path is not None
+        if path is not None:
+            return path
         c = self.config
         costmap = self.static_costmap
         field_ = self.navigator.planner.distance_field(costmap, (self.pose.x, self.pose.y))
@@ -596,6 +635,66 @@ class NavigationRun:
         best = int(np.argmin(score[rows, cols] + penalty))
         plan = field_.path_to(xy[best])
         return plan.path if plan else None
+
+    def _safe_refuge(self) -> np.ndarray | None:
+        """The path to the cheapest cell that no obstacle walking on along its line will come within its
+        keep-out radius (+ ``refuge_margin_m``) of, on a way whose every cell the robot reaches before
+        the obstacle does (at ``refuge_speed_mps``, after ``refuge_reaction_s``, with
+        ``refuge_time_margin_s`` to spare); None when there is none within ``refuge_max_cost_m``.
+
+        The search is Dijkstra with deadlines, by passes: cells the robot would reach too late are
+        closed and the search repeated (closing cells only delays the others), until nothing changes.
+        """
+        c = self.config
+        costmap = self.static_costmap
+        here = np.array([self.pose.x, self.pose.y])
+        deadlines = keep_out_deadlines(self.keep_outs, costmap)
+        root = costmap.world_to_cell(here)
+        # the turn before driving off toward each cell, forward or backward (:meth:`evade` reverses)
+        h, w = costmap.shape
+        rows, cols = np.mgrid[0:h, 0:w]
+        res = costmap.resolution_m
+        bearing = np.arctan2(
+            costmap.origin_xy[1] + (rows + 0.5) * res - here[1], costmap.origin_xy[0] + (cols + 0.5) * res - here[0]
+        )
+        off = np.abs(np.angle(np.exp(1j * (bearing - self.pose.yaw))))
+        turn_s = np.minimum(off, math.pi - off) / c.refuge_turn_speed_radps
+        planner = self.navigator.refuge_planner
+        late = np.zeros(costmap.shape, dtype=bool)
+        for _ in range(4):
+            field_ = planner.distance_field(costmap.with_keep_out(late), here)
+            if not field_.ok:
+                return None
+            arrival = c.refuge_reaction_s + turn_s + field_.costs / c.refuge_speed_mps
+            now_late = late | (np.isfinite(arrival) & (arrival > deadlines - c.refuge_time_margin_s))
+            if costmap.contains_cell(root):
+                now_late[root[0], root[1]] = False
+            if np.array_equal(now_late, late):
+                break
+            late = now_late
+        else:
+            field_ = planner.distance_field(costmap.with_keep_out(late), here)
+            if not field_.ok:
+                return None
+        clear = np.isinf(keep_out_deadlines(self._widened(c.refuge_margin_m), costmap))
+        comfortable = np.isinf(keep_out_deadlines(self._widened(c.refuge_comfort_m), costmap))
+        costs = field_.costs
+        ok = np.isfinite(costs) & clear & ~costmap.lethal & ~late & (costs <= c.refuge_max_cost_m)
+        if not ok.any():
+            return None
+        score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_comfort_weight * c.refuge_comfort_m), np.inf)
+        best = np.unravel_index(int(np.argmin(score)), score.shape)
+        plan = field_.path_to(costmap.cell_to_world(np.array(best)))
+        return plan.path if plan else None
+
+    def _widened(self, extra_m: float) -> list[KeepOut]:
+        return [replace(k, radius_m=k.radius_m + extra_m) for k in self.keep_outs]
+
+    def _threatened(self) -> bool:
+        """Whether an obstacle walking on will still pass within its keep-out radius (+ ``refuge_comfort_m``)
+        of the robot: an evasion under way goes on to its refuge until then."""
+        here = np.array([self.pose.x, self.pose.y])
+        return any(bool(np.isfinite(k.time_to_reach(here))) for k in self._widened(self.config.refuge_comfort_m))
 
     def recover(self) -> None:
         """Run the configured recovery behaviours, then replan."""
@@ -662,6 +761,16 @@ def _parse_goal(goal) -> tuple[np.ndarray, float | None]:
     if not np.all(np.isfinite(point)) or (yaw is not None and not math.isfinite(yaw)):
         raise ValueError(f"goal must be finite, got {goal!r}")
     return point, yaw
+
+
+def _behind(pose: Pose2D, path: np.ndarray, look_m: float = 0.4) -> bool:
+    """Whether the path's first ``look_m`` leads off behind the robot (more than 90 degrees off its heading)."""
+    here = np.array([pose.x, pose.y])
+    far = np.flatnonzero(np.linalg.norm(path - here, axis=1) >= look_m)
+    if len(far) == 0:
+        far = [len(path) - 1]
+    d = path[far[0]] - here
+    return bool(d @ np.array([math.cos(pose.yaw), math.sin(pose.yaw)]) < 0.0)
 
 
 def _moved(a: Pose2D, b: Pose2D, distance_m: float) -> bool:

@@ -81,29 +81,3 @@ def test_stops_soon_after_the_target_is_confidently_found(setup):
     truth = to_odom[:2, :2] @ sim.object_positions()[0][:2] + to_odom[:2, 3]
     assert np.linalg.norm(result.target.centroid[:2] - truth) < 0.15
     assert robot.clock.now() - first_confident[0] <= 5.0  # "within a few seconds"
-
-
-def test_a_goal_is_dropped_only_when_its_frontier_stays_gone(monkeypatch):
-    """A person walking past hides a frontier for a moment: one re-evaluation without it keeps the goal,
-    two in a row drop it."""
-    import anywherevla.navigation.exploration.explorer as explorer_module
-    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
-    from anywherevla.robots.interface import Pose2D
-
-    def candidate(x, y):
-        return FrontierCandidate(np.array([x, y]), 0.0, 100, np.array([x, y]), 40, float(np.hypot(x, y)))
-
-    seen = iter([[candidate(5.0, 0.0)], [], [candidate(5.0, 0.0)], [candidate(1.0, 4.0)], [candidate(1.0, 4.0)]])
-    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *a, **k: FrontierSelection(None, next(seen)))
-
-    class _Mapper:
-        def snapshot(self):
-            return None
-
-    class _Run:
-        pose = Pose2D(0.0, 0.0, 0.0)
-
-    explorer = Explorer(None, _Mapper(), object(), ExplorerConfig())
-    goal, state = np.array([5.0, 0.0]), {}
-    verdicts = [explorer._reevaluate(_Run(), goal, np.zeros(2), ExplorerConfig().frontier, state) for _ in range(5)]
-    assert verdicts == [None, None, None, None, "frontier gone"]

@@ -46,9 +46,6 @@ class ExplorerConfig:
     blacklist_radius_m: float = 0.5
     goal_timeout_s: float = 30.0  # a single frontier goal gets this long
     switch_ratio: float = 0.6  # a new goal replaces the current one when nearer than this fraction
-    # The goal's frontier must be missing at this many re-evaluations in a row before the goal is dropped
-    # (a person walking past, or a grazing view, hides a frontier for a moment)
-    frontier_gone_checks: int = 2
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
     turn_speed_radps: float = 0.6
@@ -179,7 +176,7 @@ class Explorer:
                     return "no progress"
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
-                    return self._reevaluate(run, goal_xy, center, goal_config, state)
+                    return self._reevaluate(run, goal_xy, center, goal_config)
                 return None
 
             nav = self.navigator.navigate_to(
@@ -214,15 +211,8 @@ class Explorer:
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
-    def _snapshot(self):
-        """The grids without the cells people walking have just occupied (the navigator's tracker): a
-        person is not structure, and would split and hide the frontiers they walk past."""
-        snapshot = self.mapper.snapshot()
-        tracker = getattr(self.navigator, "tracker", None)
-        return tracker.without_trails(snapshot) if tracker is not None else snapshot
-
     def _select(self, center, frontier: FrontierConfig) -> FrontierSelection:
-        snapshot = self._snapshot()
+        snapshot = self.mapper.snapshot()
         pose = self.mapper.pose
         costmap = Costmap.from_snapshot(snapshot, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
         field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
@@ -268,19 +258,18 @@ class Explorer:
             frontier, min_cluster_cells=c.fallback_min_cluster_cells, min_gain_cells=c.fallback_min_gain_cells
         )
 
-    def _reevaluate(self, run, goal_xy: np.ndarray, center, frontier: FrontierConfig, state: dict) -> str | None:
-        """Every T_u: keep the current goal unless it stopped being a frontier (at ``frontier_gone_checks``
-        re-evaluations in a row) or a new one is clearly nearer."""
-        snapshot = self._snapshot()
+    def _reevaluate(self, run, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> str | None:
+        """Every T_u: keep the current goal unless it stopped being a frontier or a new one is clearly nearer."""
+        snapshot = self.mapper.snapshot()
         pose = run.pose
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
+        if not selection.candidates:
+            return "frontier gone"
         near_current = [
             c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m * 2
         ]
         if not near_current:
-            state["missing"] = state.get("missing", 0) + 1
-            return "frontier gone" if state["missing"] >= self.config.frontier_gone_checks else None
-        state["missing"] = 0
+            return "frontier gone"
         remaining = float(np.linalg.norm(goal_xy - [pose.x, pose.y]))
         best = selection.candidates[0]
         if best.distance_m < self.config.switch_ratio * remaining and np.linalg.norm(best.xy - goal_xy) > 1.0:
@@ -289,7 +278,9 @@ class Explorer:
 
     def _blacklist_if_still_frontier(self, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> None:
         pose = self.mapper.pose
-        selection = select_frontier_goal(self._snapshot(), (pose.x, pose.y), center, frontier, None, self._is_banned)
+        selection = select_frontier_goal(
+            self.mapper.snapshot(), (pose.x, pose.y), center, frontier, None, self._is_banned
+        )
         if any(np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m for c in selection.candidates):
             self._ban(goal_xy, "frontier persists after arrival")
 

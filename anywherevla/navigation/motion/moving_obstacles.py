@@ -409,13 +409,18 @@ def _realign(old: np.ndarray, old_origin: np.ndarray, origin: np.ndarray, shape)
     return out
 
 
+def cell_centres(costmap, r0: int = 0, r1: int | None = None, c0: int = 0, c1: int | None = None) -> np.ndarray:
+    """(rows, cols, 2) world x, y of the centres of the costmap's cells [r0:r1, c0:c1] (all by default)."""
+    h, w = costmap.shape
+    rows, cols = np.mgrid[r0 : h if r1 is None else r1, c0 : w if c1 is None else c1]
+    res = costmap.resolution_m
+    return np.stack([costmap.origin_xy[0] + (cols + 0.5) * res, costmap.origin_xy[1] + (rows + 0.5) * res], -1)
+
+
 def keep_out_deadlines(keep_outs: list[KeepOut], costmap) -> np.ndarray:
     """(H, W) seconds until any obstacle's disc first covers each costmap cell's centre (inf: never)."""
-    h, w = costmap.shape
-    rows, cols = np.mgrid[0:h, 0:w]
-    res = costmap.resolution_m
-    xy = np.stack([costmap.origin_xy[0] + (cols + 0.5) * res, costmap.origin_xy[1] + (rows + 0.5) * res], -1)
-    out = np.full((h, w), np.inf)
+    xy = cell_centres(costmap)
+    out = np.full(costmap.shape, np.inf)
     for k in keep_outs:
         np.minimum(out, k.time_to_reach(xy), out=out)
     return out
@@ -427,7 +432,6 @@ def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np
         return None
     h, w = costmap.shape
     mask = np.zeros((h, w), dtype=bool)
-    res = costmap.resolution_m
     for k in keep_outs:
         r = k.radius_m + extra_m
         lo = np.minimum(k.start, k.end) - r
@@ -438,10 +442,16 @@ def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np
         r1, c1 = min(int(rc_hi[0]) + 1, h), min(int(rc_hi[1]) + 1, w)
         if r1 <= r0 or c1 <= c0:
             continue
-        rows, cols = np.mgrid[r0:r1, c0:c1]
-        xy = np.stack([costmap.origin_xy[0] + (cols + 0.5) * res, costmap.origin_xy[1] + (rows + 0.5) * res], -1)
-        mask[r0:r1, c0:c1] |= k.contains(xy, extra_m)
+        mask[r0:r1, c0:c1] |= k.contains(cell_centres(costmap, r0, r1, c0, c1), extra_m)
     return mask
 
 
-__all__ = ["KeepOut", "MovingObstacleConfig", "MovingObstacleTracker", "Track", "keep_out_deadlines", "keep_out_mask"]
+__all__ = [
+    "KeepOut",
+    "MovingObstacleConfig",
+    "MovingObstacleTracker",
+    "Track",
+    "cell_centres",
+    "keep_out_deadlines",
+    "keep_out_mask",
+]

@@ -45,6 +45,7 @@ from anywherevla.navigation.motion.moving_obstacles import (
     KeepOut,
     MovingObstacleConfig,
     MovingObstacleTracker,
+    cell_centres,
     keep_out_deadlines,
     keep_out_mask,
 )
@@ -131,10 +132,10 @@ class NavigatorConfig:
     refuge_reaction_s: float = 0.5
     refuge_time_margin_s: float = 1.0
     refuge_cost_weight: float = 1.0
-    # A refuge less than this outside a keep-out (a strip along a corridor wall beside a person) costs
-    # this many metres of path per metre short: a doorway or a room beside the corridor is better.
+    # A refuge less than this outside an obstacle's way (a strip along a corridor wall beside a person)
+    # costs this many metres of path more: a doorway or a room beside the corridor is better.
     refuge_comfort_m: float = 0.3
-    refuge_comfort_weight: float = 10.0
+    refuge_uncomfortable_penalty_m: float = 3.0
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -651,13 +652,8 @@ class NavigationRun:
         deadlines = keep_out_deadlines(self.keep_outs, costmap)
         root = costmap.world_to_cell(here)
         # the turn before driving off toward each cell, forward or backward (:meth:`evade` reverses)
-        h, w = costmap.shape
-        rows, cols = np.mgrid[0:h, 0:w]
-        res = costmap.resolution_m
-        bearing = np.arctan2(
-            costmap.origin_xy[1] + (rows + 0.5) * res - here[1], costmap.origin_xy[0] + (cols + 0.5) * res - here[0]
-        )
-        off = np.abs(np.angle(np.exp(1j * (bearing - self.pose.yaw))))
+        to_cells = cell_centres(costmap) - here
+        off = np.abs(angle_wrap(np.arctan2(to_cells[..., 1], to_cells[..., 0]) - self.pose.yaw))
         turn_s = np.minimum(off, math.pi - off) / c.refuge_turn_speed_radps
         planner = self.navigator.refuge_planner
         late = np.zeros(costmap.shape, dtype=bool)
@@ -682,7 +678,7 @@ class NavigationRun:
         ok = np.isfinite(costs) & clear & ~costmap.lethal & ~late & (costs <= c.refuge_max_cost_m)
         if not ok.any():
             return None
-        score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_comfort_weight * c.refuge_comfort_m), np.inf)
+        score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_uncomfortable_penalty_m), np.inf)
         best = np.unravel_index(int(np.argmin(score)), score.shape)
         plan = field_.path_to(costmap.cell_to_world(np.array(best)))
         return plan.path if plan else None

@@ -36,7 +36,7 @@ from anywherevla.sim.world import COLORS, FURNITURE_TYPES, OBJECT_CLASSES, World
 CAMERA_WIDTH, CAMERA_HEIGHT = 640, 480
 NAV_HFOV_DEG, NAV_VFOV_DEG = 87.0, 58.0
 VLA_CAMERAS = ("wrist", "base", "third_person")
-# A walking person's body: a capsule this wide
+# A walking person's body: a capsule of this radius
 PERSON_RADIUS_M = 0.2
 
 

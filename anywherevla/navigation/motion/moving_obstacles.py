@@ -74,8 +74,6 @@ class MovingObstacleConfig:
     horizon_s: float = 8.0
     max_sweep_m: float = 6.0
     margin_m: float = 0.05
-    # ... and this far behind it: the robot does not tail a person who may stop or turn round
-    rear_m: float = 0.0
     # Trail: occupied cells within the track's radius plus this of its positions over trail_s are freed
     trail_s: float = 3.0
     trail_margin_m: float = 0.12
@@ -339,9 +337,9 @@ class MovingObstacleTracker:
         return [tr for tr in self.tracks if tr.speed_mps >= self.config.moving_speed_mps]
 
     def keep_outs(self, now_s: float | None = None) -> list[KeepOut]:
-        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead (and
-        ``rear_m`` behind it: it may stop or turn round), a standing one's disc (the grid's cells under it
-        are given back as its trail, so the disc is what keeps the planner off it)."""
+        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead, a
+        standing one's disc (the grid's cells under it are given back as its trail, so the disc is what
+        keeps the planner off it)."""
         c = self.config
         out = []
         for tr in self.tracks:
@@ -353,7 +351,7 @@ class MovingObstacleTracker:
             here = tr.predicted(t)
             direction = tr.velocity / tr.speed_mps
             length = min(tr.speed_mps * c.horizon_s, c.max_sweep_m)
-            out.append(KeepOut(here - direction * c.rear_m, here + direction * length, radius, tr.speed_mps, here))
+            out.append(KeepOut(here, here + direction * length, radius, tr.speed_mps, here))
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:

@@ -81,3 +81,59 @@ def test_stops_soon_after_the_target_is_confidently_found(setup):
     truth = to_odom[:2, :2] @ sim.object_positions()[0][:2] + to_odom[:2, 3]
     assert np.linalg.norm(result.target.centroid[:2] - truth) < 0.15
     assert robot.clock.now() - first_confident[0] <= 5.0  # "within a few seconds"
+
+
+def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
+    """A frontier whose reachable goal was snapped far from it: reaching the goal takes no time, and
+    without a ban the same goal would come back for ever with the clock standing still."""
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    frontier_goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+
+    def select(snapshot, robot_xy, center, config, path_check, is_banned):
+        candidates = [] if is_banned(frontier_goal.xy[None])[0] else [frontier_goal]
+        return FrontierSelection(candidates[0] if candidates else None, candidates)
+
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", select)
+
+    class _Clock:
+        def now(self):
+            return 0.0
+
+    class _Robot:
+        clock = _Clock()
+
+        def stop_base(self):
+            pass
+
+    class _Mapper:
+        pose = Pose2D(0.0, 0.0, 0.0)
+
+        def step(self):
+            pass
+
+        def snapshot(self):
+            return None
+
+    class _Navigator:
+        calls = 0
+
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            self.calls += 1
+            assert self.calls <= 10, "the same goal keeps coming back"
+            return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
+
+    explorer = Explorer(_Robot(), _Mapper(), _Navigator(), ExplorerConfig(initial_turn=False))
+
+    def snapped_select(center, frontier):
+        # the reachable point the goal moved to, farther from it than the blacklist radius
+        explorer._snapped[(3.0, 0.0)] = np.array([3.0, 0.7])
+        return select(None, None, None, None, None, explorer._is_banned)
+
+    monkeypatch.setattr(explorer, "_select", snapped_select)
+    result = explorer.explore(target_class=None)
+    assert result.reason == "explored" and explorer.navigator.calls <= 2, (result, explorer.navigator.calls)
+    assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)

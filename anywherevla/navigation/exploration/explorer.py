@@ -189,7 +189,15 @@ class Explorer:
                 continue
             if nav.success:
                 result.goals_reached += 1
-                self._blacklist_if_still_frontier(goal_xy, center, goal_config)
+                # judged at the frontier's own goal point: selection compares candidates with that, and a
+                # goal snapped more than the blacklist radius away would otherwise be chosen, and reached
+                # at once, for ever (no time passes)
+                key = ("reached", *np.round(goal.xy, 1))
+                interrupted[key] = interrupted.get(key, 0) + 1
+                if interrupted[key] >= 2:
+                    self._ban(goal.xy, "frontier persists after arrival")
+                else:
+                    self._blacklist_if_still_frontier(goal.xy, center, goal_config)
             elif nav.reason in ("frontier gone", "better frontier"):
                 key = tuple(np.round(goal_xy, 1))
                 interrupted[key] = interrupted.get(key, 0) + 1

@@ -257,9 +257,11 @@ class HermesBotSimulation:
         base = np.array([self.data.qpos[self._qpos_base[0]], self.data.qpos[self._qpos_base[1]]])
         for k, (person, mocap) in enumerate(zip(self.world.people, self._person_mocap, strict=True)):
             walked = self._walked[k]
-            if person.stop_distance_m > 0:
+            reach = PERSON_RADIUS_M + ROBOT_RADIUS_M
+            near = np.hypot(*(self.data.mocap_pos[mocap][:2] - base)) < person.stop_distance_m + reach
+            if person.stop_distance_m > 0 and near:  # the way ahead is no farther than the stop distance
                 ahead = (_ping_pong(person.waypoints, walked + f * person.stop_distance_m) for f in (0.5, 1.0))
-                if min(np.hypot(*(a[:2] - base)) for a in ahead) < PERSON_RADIUS_M + ROBOT_RADIUS_M:
+                if min(np.hypot(*(a[:2] - base)) for a in ahead) < reach:
                     continue  # the robot is in the way: stand
             self._walked[k] = walked + person.speed_mps * dt
             self.data.mocap_pos[mocap] = _ping_pong(person.waypoints, self._walked[k])

@@ -494,10 +494,10 @@ def _parse_person(v: _Validator, data, i, rooms) -> Person:
     for k, p in enumerate(points):
         if not any(r.contains(p) for r in rooms):
             v.fail(entry, f"waypoint {k} {list(p)} is outside every room")
-    stop = data.get("stop_distance_m", 0.3)
-    if not isinstance(stop, int | float) or isinstance(stop, bool) or not math.isfinite(stop) or stop < 0:
-        v.fail(f"{entry}.stop_distance_m", f"must be a number of metres >= 0 (0: never stops), got {stop!r}")
-    return Person(points, v.positive(data.get("speed_mps", 0.8), f"{entry}.speed_mps"), float(stop))
+    stop = v.number(data.get("stop_distance_m", 0.3), f"{entry}.stop_distance_m")
+    if stop < 0:
+        v.fail(f"{entry}.stop_distance_m", f"must be metres >= 0 (0: never stops), got {stop}")
+    return Person(points, v.positive(data.get("speed_mps", 0.8), f"{entry}.speed_mps"), stop)
 
 
 def _check_robot_start(v: _Validator, world: World) -> None:

@@ -8,15 +8,18 @@ clearing range plus the 4 m growth margin on every side), so the costmap's crop 
 
 Targets (DESIGN.md: every module >= 10 Hz): a global plan across the map <= 30 ms median; a follower
 step <= 1 ms median. Reported as well: the costmap build, the distance field from the start (one
-Dijkstra, what the explorer's frontier checks cost), and the path lengths to 15 candidates from it.
+Dijkstra, what the explorer's frontier checks cost), the path lengths to 15 candidates from it, and
+the navigator's sensing per control cycle (costmap; with a person walking, its timed keep-out too).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
@@ -43,6 +46,9 @@ def main() -> None:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
 
     from anywherevla.navigation.motion import Costmap, GlobalPlanner
+    from anywherevla.navigation.motion.moving_obstacles import KeepOut
+    from anywherevla.navigation.motion.navigator import NavigationRun, Navigator
+    from anywherevla.robots.interface import Pose2D
     from anywherevla.sim.world import load_world
 
     world = load_world(args.world)
@@ -84,6 +90,18 @@ def main() -> None:
     path = plan.path
     samples = follower_samples(path, costmap, args.repeats // 10)
     results["follower_step"] = {**latency_stats(samples), "target_ms": 1, "path_points": len(path)}
+
+    # the navigator's sensing per control cycle: costmap, and with a person walking the north corridor
+    # (lab's walker) its timed keep-out (turn at the wall, deadlines, two timing searches)
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0))
+    mapper = SimpleNamespace(snapshot=lambda: snap, step=lambda: True, pose=Pose2D(7.0, 9.4, math.pi / 2))
+    navigator = Navigator(robot, mapper)
+    walker = KeepOut(np.array([3.0, 11.0]), np.array([9.0, 11.0]), 0.55, 0.8, np.array([3.0, 11.0]), 0.2)
+    for name, keep_outs in (("navigator_sense", []), ("navigator_sense_one_walker", [walker])):
+        navigator.track_moving_obstacles = lambda snapshot, keep_outs=keep_outs: list(keep_outs)
+        run = NavigationRun(navigator, np.array([4.0, 13.0]), None, 60.0)
+        samples, _ = timed(run.sense, args.repeats)
+        results[name] = {**latency_stats(samples), "target_ms": 100}
 
     print(
         f"world {world.name}: {snap.shape[1]} x {snap.shape[0]} grid, costmap {costmap.shape[1]} x {costmap.shape[0]}"

@@ -137,3 +137,27 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     result = explorer.explore(target_class=None)
     assert result.reason == "explored" and explorer.navigator.calls <= 2, (result, explorer.navigator.calls)
     assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)
+
+
+def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
+    """The goal's own candidate may lose the suppression to a neighbour once the robot has moved (and its
+    goal point moves with the robot): the frontier is gone only when no valid chunk is near the goal's."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
+    from anywherevla.robots.interface import Pose2D
+
+    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    neighbour = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 150, np.array([3.5, 1.3]), 60, 3.2)  # wins the NMS
+    same_chunk = FrontierCandidate(np.array([3.1, 0.6]), 0.0, 90, np.array([3.5, 0.1]), 38, 3.1)  # its goal moved
+    seen = {}
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: seen["selection"])
+    mapper = SimpleNamespace(snapshot=lambda: None)
+    explorer = Explorer(SimpleNamespace(), mapper, None, ExplorerConfig())
+    run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
+
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour, same_chunk])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"

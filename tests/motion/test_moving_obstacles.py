@@ -2,6 +2,7 @@
 and furniture seen from a moving robot are not."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from anywherevla.navigation.motion.moving_obstacles import (
     MovingObstacleConfig,
     MovingObstacleTracker,
     keep_out_mask,
+    with_turns,
 )
 from anywherevla.robots.interface import LidarScan
 from tests.motion import RES, snapshot, walled_room
@@ -126,6 +128,25 @@ def test_time_until_a_walking_obstacle_reaches_a_point():
     assert t[3] == 0.0  # inside it now
     assert np.isinf(t[4]) and np.isinf(t[5])  # behind it, beside its line
     assert t[6] == 0.0  # just behind its centre, still under its disc
+
+
+def test_a_walker_heading_for_a_wall_is_expected_back_along_its_line():
+    """People do not walk through walls: the turn is where the body meets the first wall on the line, and
+    the cells behind the walker are covered on its way back; a wall beside the line is no turn."""
+    costmap = Costmap(walled_room(*ROOM), (0.0, 0.0), RES)  # walls along x = 0 and x = 8 (one cell)
+    east = KeepOut(np.array([2.0, 2.0]), np.array([5.0, 2.0]), 0.5, 0.8, np.array([2.0, 2.0]), body_radius_m=0.2)
+    along_wall = replace(east, start=np.array([2.0, 0.3]), end=np.array([5.0, 0.3]), position=np.array([2.0, 0.3]))
+    (turning, beside, standing) = with_turns([east, along_wall, replace(east, speed_mps=0.0)], costmap)
+    wall_x = 8.0 - RES  # the east wall's cell starts here; the line meets its first sample inside it
+    assert turning.turn_m == pytest.approx(wall_x - 2.0 - 0.2, abs=RES)
+    assert beside.turn_m == pytest.approx(turning.turn_m)  # the wall 0.3 m beside it does not turn it
+    assert math.isinf(standing.turn_m)
+    t = turning.time_to_reach(np.array([[4.0, 2.0], [1.0, 2.0], [9.0, 2.0]]))
+    assert t[0] == pytest.approx((2.0 - 0.5) / 0.8)  # ahead: as without a wall
+    back_from = turning.turn_m
+    assert t[1] == pytest.approx((back_from + back_from - (-1.0 + 0.5)) / 0.8)  # behind: to the wall and back
+    assert math.isinf(t[2])  # past the wall
+    assert math.isinf(east.time_to_reach(np.array([1.0, 2.0])))  # no wall known: never behind
 
 
 def test_disabled_tracker_does_nothing():

@@ -9,9 +9,11 @@ import pytest
 import anywherevla.navigation.motion.navigator as navigator_module
 from anywherevla.navigation.mapping.grids import OCCUPIED
 from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.navigation.motion.moving_obstacles import KeepOut, keep_out_mask
 from anywherevla.navigation.motion.navigator import (
     RECOVERIES,
     NavigationResult,
+    NavigationRun,
     Navigator,
     NavigatorConfig,
     register_recovery,
@@ -173,6 +175,37 @@ def test_timeout_and_a_goal_that_becomes_lethal():
     result = Navigator(robot, mapper).navigate_to((7.0, 4.0), timeout_s=120)
     assert not result.success and result.reason == "goal in collision"
     assert result.time_s < 2.0 + NavigatorConfig().planning_patience_s + 1.5
+
+
+def _run_with_a_walker(config: NavigatorConfig, keep_out: KeepOut) -> NavigationRun:
+    """One sensed cycle of a navigation in a 12 m x 3 m room, robot at (6, 0.6) facing +y, with the tracker
+    replaced by one walker's keep-out."""
+    robot = _KinematicRobot(pose=(6.0, 0.6, math.pi / 2))
+    navigator = Navigator(robot, _FixedMapper(robot, walled_room(12.0, 3.0)), config=config)
+    navigator.track_moving_obstacles = lambda snapshot: [keep_out]
+    run = NavigationRun(navigator, np.array([6.0, 2.6]), None, 30.0)
+    run.sense()
+    return run
+
+
+def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_it():
+    # walking +x along y = 1.5 at 0.8 m/s from x = 0.5; keep-out radius 0.55 (person + robot + margin)
+    walker = KeepOut(np.array([0.5, 1.5]), np.array([6.5, 1.5]), 0.55, 0.8, np.array([0.5, 1.5]), body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), walker)
+    lethal = run.costmap.keep_out
+    cell = lambda x, y: tuple(run.costmap.world_to_cell(np.array([x, y])))  # noqa: E731
+    # 0.6 m ahead of the robot: it is there in 3.5 s (0.5 s reaction, 0.2 m/s), the walker in 6.3 s: free
+    assert not lethal[cell(6.0, 1.2)]
+    # the far side of the walker's line: the robot in 7.5 s, the walker in 6.6 s: kept out
+    assert lethal[cell(6.0, 2.0)]
+    # just ahead of the walker: kept out
+    assert lethal[cell(2.0, 1.5)]
+    # untimed, the whole keep-out is lethal
+    untimed = _run_with_a_walker(NavigatorConfig(timed_keep_out_passes=0), walker)
+    assert untimed.costmap.keep_out[cell(6.0, 1.2)]
+    assert np.array_equal(
+        untimed.costmap.keep_out, keep_out_mask([walker], untimed.static_costmap) & ~untimed.static_costmap.lethal
+    )
 
 
 def test_config_and_recovery_registry():

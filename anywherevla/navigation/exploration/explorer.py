@@ -26,7 +26,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from anywherevla.navigation.exploration.frontiers import FrontierConfig, FrontierSelection, select_frontier_goal
+from anywherevla.navigation.exploration.frontiers import (
+    FrontierCandidate,
+    FrontierConfig,
+    FrontierSelection,
+    select_frontier_goal,
+)
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.robots.interface import Pose2D
@@ -169,14 +174,14 @@ class Explorer:
             )
             state = {"next_eval": clock.now() + c.reevaluate_period_s, "reason": None}
 
-            def should_stop(run, goal_xy=goal_xy, state=state, goal_config=goal_config):
+            def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
                 if run.now() - run.t0 > c.goal_timeout_s:
                     return "no progress"
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
-                    return self._reevaluate(run, goal_xy, center, goal_config)
+                    return self._reevaluate(run, goal, goal_xy, center, goal_config)
                 return None
 
             nav = self.navigator.navigate_to(
@@ -266,17 +271,22 @@ class Explorer:
             frontier, min_cluster_cells=c.fallback_min_cluster_cells, min_gain_cells=c.fallback_min_gain_cells
         )
 
-    def _reevaluate(self, run, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> str | None:
-        """Every T_u: keep the current goal unless it stopped being a frontier or a new one is clearly nearer."""
+    def _reevaluate(
+        self, run, goal: FrontierCandidate, goal_xy: np.ndarray, center, frontier: FrontierConfig
+    ) -> str | None:
+        """Every T_u: keep the current goal (``goal_xy``, where the robot drives for ``goal``) unless its
+        frontier is gone or a new one is clearly nearer.
+
+        Gone: no valid frontier chunk (before suppression, :class:`FrontierSelection`) has its centroid
+        within twice the blacklist radius of the goal's; a goal point moves with the robot (the standoff
+        pulls it toward the robot) and a neighbour may win the suppression from here, the chunk does not."""
         snapshot = self.mapper.snapshot()
         pose = run.pose
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
         if not selection.candidates:
             return "frontier gone"
-        near_current = [
-            c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m * 2
-        ]
-        if not near_current:
+        reach = self.config.blacklist_radius_m * 2
+        if not any(np.linalg.norm(c.frontier_xy - goal.frontier_xy) < reach for c in selection.valid):
             return "frontier gone"
         remaining = float(np.linalg.norm(goal_xy - [pose.x, pose.y]))
         best = selection.candidates[0]

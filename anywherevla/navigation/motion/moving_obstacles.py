@@ -23,8 +23,9 @@ at 0.3 m/s at most walks into it unless the base steps aside in time. Each new s
    cells metres long that closes doors and corridors for seconds after it has gone; the cells near a
    track's recent positions that are not static structure are given back to the planner.
 
-The navigator marks the keep-out lethal for planning and following, and when the robot itself stands
-inside one it drives to the nearest cell outside and waits there (:mod:`.navigator`).
+A walker heading for a wall is taken to turn there and come back along its line (:func:`with_turns`);
+:meth:`KeepOut.time_to_reach` tells when it gets to a point. The navigator keeps the robot off the
+cells it would not be through in time, and steps aside when caught in the way (:mod:`.navigator`).
 """
 
 from __future__ import annotations
@@ -120,18 +121,23 @@ class KeepOut:
     """A capsule: segment ``start`` -> ``end`` (world x, y), half-width ``radius_m`` (robot centre excluded).
 
     ``position``: where the obstacle is now (default ``start``); it walks toward ``end`` at ``speed_mps``
-    (a standing obstacle: ``start == end``, speed 0)."""
+    (a standing obstacle: ``start == end``, speed 0). ``turn_m``: how far along its line it can walk
+    before its body (``body_radius_m``) meets a wall; it is then taken to turn round and walk back along
+    the same line (people do not walk through walls; inf: no wall known, :func:`with_turns`)."""
 
     start: np.ndarray
     end: np.ndarray
     radius_m: float
     speed_mps: float
     position: np.ndarray | None = None
+    body_radius_m: float = 0.0
+    turn_m: float = math.inf
 
     def time_to_reach(self, xy) -> np.ndarray:
         """(...,) seconds until the obstacle's disc (``radius_m``), walking on along its line at its speed,
         first covers each point: 0 where it covers it now, inf where it never will (beside its line, or
-        behind it). The line goes on past ``end``: a refuge must stay clear after the horizon too."""
+        behind it, or past the wall). The line goes on past ``end`` (a refuge must stay clear after the
+        horizon too) up to ``turn_m``; the points behind are covered on the way back."""
         xy = np.asarray(xy, dtype=np.float64)
         here = self.start if self.position is None else np.asarray(self.position, dtype=np.float64)
         rel = xy - here
@@ -143,8 +149,13 @@ class KeepOut:
         along = rel @ u
         across = rel @ np.array([-u[1], u[0]])
         half_chord = np.sqrt(np.maximum(self.radius_m**2 - across**2, 0.0))
-        on_line = (np.abs(across) < self.radius_m) & (along + half_chord >= 0.0)
-        return np.where(on_line, np.maximum(along - half_chord, 0.0) / self.speed_mps, np.inf)
+        beside = np.abs(across) >= self.radius_m
+        ahead = (along + half_chord >= 0.0) & (along - half_chord <= self.turn_m)
+        out = np.where(ahead, np.maximum(along - half_chord, 0.0) / self.speed_mps, np.inf)
+        if math.isfinite(self.turn_m):  # to the wall and back
+            back = (self.turn_m + np.maximum(self.turn_m - (along + half_chord), 0.0)) / self.speed_mps
+            out = np.minimum(out, np.where(along - half_chord <= self.turn_m, back, np.inf))
+        return np.where(beside, np.inf, out)
 
     def distance(self, xy) -> np.ndarray:
         """(..., 2) world points -> (...,) distance to the segment."""
@@ -346,12 +357,12 @@ class MovingObstacleTracker:
             t = tr.last_seen_s if now_s is None else now_s
             radius = tr.radius_m + self.robot_radius_m + c.margin_m
             if tr.speed_mps < c.moving_speed_mps:  # standing (or turning round): its disc
-                out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position))
+                out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position, tr.radius_m))
                 continue
             here = tr.predicted(t)
             direction = tr.velocity / tr.speed_mps
             length = min(tr.speed_mps * c.horizon_s, c.max_sweep_m)
-            out.append(KeepOut(here, here + direction * length, radius, tr.speed_mps, here))
+            out.append(KeepOut(here, here + direction * length, radius, tr.speed_mps, here, tr.radius_m))
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:
@@ -424,6 +435,32 @@ def keep_out_deadlines(keep_outs: list[KeepOut], costmap) -> np.ndarray:
     return out
 
 
+def with_turns(keep_outs: list[KeepOut], costmap, max_distance_m: float = 30.0) -> list[KeepOut]:
+    """The keep-outs with ``turn_m`` set: how far each moving obstacle walks along its line before its body
+    (``body_radius_m``) meets the first occupied cell on the line (sampled every cell; occupied cells the
+    line starts in are skipped; inf when it meets none within ``max_distance_m`` or leaves the costmap).
+    A wall beside the line (a person walking along it) is no turn."""
+    res = costmap.resolution_m
+    steps = np.arange(0.0, max_distance_m, res)
+    out = []
+    for k in keep_outs:
+        d = k.end - k.start
+        n = float(np.hypot(*d))
+        if n < 1e-9 or k.speed_mps <= 0:
+            out.append(k)
+            continue
+        here = k.start if k.position is None else k.position
+        rc = costmap.world_to_cell(here + steps[:, None] * (d / n))
+        inside = costmap.contains_cell(rc)
+        last = int(np.argmin(inside)) if not inside.all() else len(steps)  # the line leaves the costmap
+        occupied = costmap.occupied[rc[:last, 0], rc[:last, 1]]
+        occupied[: int(np.argmin(occupied)) if not occupied.all() else last] = False
+        hit = np.nonzero(occupied)[0]
+        turn = max(float(steps[hit[0]]) - k.body_radius_m, 0.0) if len(hit) else math.inf
+        out.append(replace(k, turn_m=turn))
+    return out
+
+
 def keep_out_mask(keep_outs: list[KeepOut], costmap, extra_m: float = 0.0) -> np.ndarray | None:
     """(H, W) bool of the costmap's cells whose centres lie inside any keep-out (None when there are none)."""
     if not keep_outs:
@@ -452,4 +489,5 @@ __all__ = [
     "cell_centres",
     "keep_out_deadlines",
     "keep_out_mask",
+    "with_turns",
 ]

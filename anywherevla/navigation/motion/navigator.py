@@ -10,7 +10,10 @@ interface only, so it runs on the real HermesBot and in the simulator alike::
 Each control cycle (0.1 s on ``robot.clock``):
 
 1. ``mapper.step()`` integrates the new scan and gives the pose (``mapper.pose``);
-2. the costmap is rebuilt from the grids (people walking appear as occupied cells);
+2. the costmap is rebuilt from the grids; people and other moving obstacles tracked in the LiDAR
+   scans (:mod:`.moving_obstacles`) add their keep-outs, timed: a cell is lethal only where the robot
+   would not be through it well before the obstacle gets there (walking on, or back from a wall);
+   a robot caught in an obstacle's way with no such way out steps aside to a refuge it reaches in time;
 3. replan every ``replan_period_s``, and at once when the path ahead crosses the lethal zone;
 4. the follower turns pose + path into ``robot.send_base_velocity(v, w)``;
 5. no progress for ``stuck_timeout_s``: a recovery (back off, rotate: chosen by name in the config),
@@ -48,11 +51,13 @@ from anywherevla.navigation.motion.moving_obstacles import (
     cell_centres,
     keep_out_deadlines,
     keep_out_mask,
+    with_turns,
 )
 from anywherevla.navigation.motion.planner import (
     GOAL_IN_COLLISION,
     GOAL_IN_UNKNOWN,
     GOAL_OUTSIDE_MAP,
+    DistanceField,
     GlobalPlanner,
     Plan,
     PlannerConfig,
@@ -122,16 +127,27 @@ class NavigatorConfig:
     refuge_cross_penalty_m: float = 6.0
     # The refuge is kept until a keep-out covers it by more than this (estimates jitter)
     refuge_hysteresis_m: float = 0.04
+    # Timing against a moving obstacle: when the robot gets to a cell, on the cheapest way there (steps
+    # costed at timing_cost_weight: the planner's 4 would overstate the time through a door, 0 hugs the
+    # walls), at this speed (the follower slows near walls) after turning at this rate (forward or
+    # backward, whichever is the smaller turn) and this reaction time.
+    timing_speed_mps: float = 0.2
+    timing_turn_speed_radps: float = 0.6
+    timing_reaction_s: float = 0.5
+    timing_cost_weight: float = 1.0
+    # A walker is expected to turn round at the first wall on its line and come back along it.
+    turns_at_walls: bool = True
+    # Timed keep-out: a cell of a keep-out, or one an obstacle covers within the horizon (walking on, or
+    # back from the wall it walks at), is lethal for planning only where the robot would get there less
+    # than the margin before the obstacle does (the robot may cross a corridor ahead of a person, not in
+    # front of it); off (0 passes), the whole keep-out is lethal. The cells the robot gets to too late
+    # are closed and its arrival recomputed this many times (closing cells only delays the others).
+    timed_keep_out_margin_s: float = 2.0
+    timed_keep_out_horizon_s: float = 15.0
+    timed_keep_out_passes: int = 2
     # Time-aware refuge: a cell no obstacle's line will cross, reached before the obstacle reaches any
-    # cell on the way, at this speed (the follower slows near walls) after turning at this rate (forward
-    # or backward, whichever is the smaller turn) and this reaction time, with this much time to spare;
-    # its path costs steps at this weight (the planner's is 4: that would overstate the time through a
-    # door, 0 hugs the walls).
-    refuge_speed_mps: float = 0.2
-    refuge_turn_speed_radps: float = 0.6
-    refuge_reaction_s: float = 0.5
+    # cell on the way, with this much time to spare.
     refuge_time_margin_s: float = 1.0
-    refuge_cost_weight: float = 1.0
     # A refuge less than this outside an obstacle's way (a strip along a corridor wall beside a person)
     # costs this many metres of path more: a doorway or a room beside the corridor is better.
     refuge_comfort_m: float = 0.3
@@ -151,11 +167,23 @@ class NavigatorConfig:
         for name, sub in subs:
             if isinstance(getattr(self, name), dict):
                 setattr(self, name, sub(**getattr(self, name)))
-        positive = ("control_period_s", "replan_period_s", "timeout_s", "stuck_timeout_s", "progress_distance_m")
+        positive = (
+            "control_period_s",
+            "replan_period_s",
+            "timeout_s",
+            "stuck_timeout_s",
+            "progress_distance_m",
+            "timing_speed_mps",
+            "timing_turn_speed_radps",
+        )
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"NavigatorConfig.{name} must be a positive number, got {value!r}")
+        if self.timed_keep_out_passes < 0:
+            raise ValueError(
+                f"NavigatorConfig.timed_keep_out_passes must be >= 0 (0: no timing), got {self.timed_keep_out_passes!r}"
+            )
         if self.max_recoveries < 0:
             raise ValueError(f"NavigatorConfig.max_recoveries must be >= 0, got {self.max_recoveries!r}")
         self.recovery_behaviors = tuple(self.recovery_behaviors)
@@ -293,8 +321,8 @@ class Navigator:
         self.planner = planner if planner is not None else GlobalPlanner(self.config.planner)
         self.follower = follower if follower is not None else RegulatedPurePursuit(self.config.follower)
         self.tracker = MovingObstacleTracker(self.config.moving_obstacles, self.config.costmap.robot_radius_m)
-        # the refuge search's own planner: its costs are path times at the refuge speed
-        self.refuge_planner = GlobalPlanner(PlannerConfig(cost_weight=self.config.refuge_cost_weight))
+        # the timing searches' own planner (timed keep-out, refuge): its costs are path lengths to time
+        self.timing_planner = GlobalPlanner(PlannerConfig(cost_weight=self.config.timing_cost_weight))
         self.last_plan: Plan | None = None
         self.last_costmap: Costmap | None = None
         self.evasions = 0  # times the robot stepped out of a moving obstacle's way (all navigations)
@@ -401,6 +429,7 @@ class NavigationRun:
         self.should_stop = should_stop
         # moving obstacles: keep-outs now, the costmap without them, and the refuge path while evading
         self.keep_outs: list[KeepOut] = []
+        self.deadlines: np.ndarray | None = None  # per static-costmap cell: seconds until an obstacle covers it
         self.static_costmap: Costmap | None = None
         self.refuge_path: np.ndarray | None = None
         self.refuge_safe = False  # the refuge was chosen clear of every obstacle's way (not just outside)
@@ -417,16 +446,18 @@ class NavigationRun:
     def sense(self) -> None:
         """Map the latest scan, read the pose, track moving obstacles and rebuild the costmap (their
         keep-outs lethal in ``costmap``, not in ``static_costmap``)."""
-        navigator = self.navigator
+        navigator, c = self.navigator, self.config
         navigator.mapper.step()
         pose = navigator._read_pose()
         if self.pose is not None:
             self.travelled_m += math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
         self.pose = pose
         snapshot = navigator.mapper.snapshot()
-        self.keep_outs = navigator.track_moving_obstacles(snapshot)
+        keep_outs = navigator.track_moving_obstacles(snapshot)
         self.static_costmap = navigator.build_costmap(pose, navigator.tracker.without_trails(snapshot))
-        self.costmap = self.static_costmap.with_keep_out(keep_out_mask(self.keep_outs, self.static_costmap))
+        self.keep_outs = with_turns(keep_outs, self.static_costmap) if c.turns_at_walls else keep_outs
+        self.deadlines = keep_out_deadlines(self.keep_outs, self.static_costmap) if self.keep_outs else None
+        self.costmap = self.static_costmap.with_keep_out(self._timed_keep_out())
         navigator.last_costmap = self.costmap
 
     def tick(self) -> None:
@@ -493,7 +524,7 @@ class NavigationRun:
                 reason = self.should_stop(self)
                 if reason:
                     return reason
-            if self._in_keep_out() or (self.refuge_path is not None and self._threatened()):
+            if self._endangered() or (self.refuge_path is not None and self._threatened()):
                 self.evade()
                 checkpoint, checkpoint_s, failing_since = self.pose, self.now(), None
                 continue
@@ -541,9 +572,28 @@ class NavigationRun:
                 checkpoint, checkpoint_s = self.pose, self.now()
 
     # -- moving obstacles --
-    def _in_keep_out(self) -> bool:
+    def _endangered(self) -> bool:
+        """Whether the robot stands in a moving obstacle's way without a way out ahead of it.
+
+        In the way: inside a keep-out, or (timed) where an obstacle gets within ``timed_keep_out_horizon_s``.
+        No way out: no path, the last replan failed, or the path ahead (``blocked_check_distance_m``)
+        enters a keep-out cell it would reach too late (:meth:`_timed_keep_out`). Without timing, being
+        inside a keep-out is enough."""
+        c = self.config
         here = np.array([self.pose.x, self.pose.y])
-        return any(bool(k.contains(here)) for k in self.keep_outs)
+        timed = c.timed_keep_out_passes > 0
+        reach_s = np.array([float(k.time_to_reach(here)) for k in self.keep_outs])
+        in_way = any(bool(k.contains(here)) for k in self.keep_outs) or (
+            timed and bool(np.any(reach_s <= c.timed_keep_out_horizon_s))
+        )
+        if not in_way:
+            return False
+        # covered now (a standing person's disc, or one walking at it that close): no timing helps
+        if not timed or np.any(reach_s <= 0.0) or self.path is None or self.last_failure is not None:
+            return True
+        rc = self.costmap.world_to_cell(self._path_ahead(self.config.blocked_check_distance_m))
+        inside = self.costmap.contains_cell(rc)
+        return bool(self.costmap.keep_out[rc[inside, 0], rc[inside, 1]].any())
 
     def evade(self) -> None:
         """One control cycle out of a moving obstacle's way: follow the path to a refuge (the nearest
@@ -640,38 +690,13 @@ class NavigationRun:
     def _safe_refuge(self) -> np.ndarray | None:
         """The path to the cheapest cell that no obstacle walking on along its line will come within its
         keep-out radius (+ ``refuge_margin_m``) of, on a way whose every cell the robot reaches before
-        the obstacle does (at ``refuge_speed_mps``, after ``refuge_reaction_s``, with
-        ``refuge_time_margin_s`` to spare); None when there is none within ``refuge_max_cost_m``.
-
-        The search is Dijkstra with deadlines, by passes: cells the robot would reach too late are
-        closed and the search repeated (closing cells only delays the others), until nothing changes.
-        """
+        the obstacle does (:meth:`_too_late`, with ``refuge_time_margin_s`` to spare); None when there is
+        none within ``refuge_max_cost_m``."""
         c = self.config
         costmap = self.static_costmap
-        here = np.array([self.pose.x, self.pose.y])
-        deadlines = keep_out_deadlines(self.keep_outs, costmap)
-        root = costmap.world_to_cell(here)
-        # the turn before driving off toward each cell, forward or backward (:meth:`evade` reverses)
-        to_cells = cell_centres(costmap) - here
-        off = np.abs(angle_wrap(np.arctan2(to_cells[..., 1], to_cells[..., 0]) - self.pose.yaw))
-        turn_s = np.minimum(off, math.pi - off) / c.refuge_turn_speed_radps
-        planner = self.navigator.refuge_planner
-        late = np.zeros(costmap.shape, dtype=bool)
-        for _ in range(4):
-            field_ = planner.distance_field(costmap.with_keep_out(late), here)
-            if not field_.ok:
-                return None
-            arrival = c.refuge_reaction_s + turn_s + field_.costs / c.refuge_speed_mps
-            now_late = late | (np.isfinite(arrival) & (arrival > deadlines - c.refuge_time_margin_s))
-            if costmap.contains_cell(root):
-                now_late[root[0], root[1]] = False
-            if np.array_equal(now_late, late):
-                break
-            late = now_late
-        else:
-            field_ = planner.distance_field(costmap.with_keep_out(late), here)
-            if not field_.ok:
-                return None
+        late, field_ = self._too_late(self.deadlines, c.refuge_time_margin_s, passes=4)
+        if field_ is None:
+            return None
         clear = np.isinf(keep_out_deadlines(self._widened(c.refuge_margin_m), costmap))
         comfortable = np.isinf(keep_out_deadlines(self._widened(c.refuge_comfort_m), costmap))
         costs = field_.costs
@@ -683,14 +708,68 @@ class NavigationRun:
         plan = field_.path_to(costmap.cell_to_world(np.array(best)))
         return plan.path if plan else None
 
+    def _timed_keep_out(self) -> np.ndarray | None:
+        """The keep-out cells lethal for planning: all of them, or with ``timed_keep_out_passes`` those of
+        the keep-outs and of what the obstacles cover within ``timed_keep_out_horizon_s`` (walking on, and
+        back from a wall) that the robot would reach less than ``timed_keep_out_margin_s`` before the
+        obstacle does (:meth:`_too_late`)."""
+        mask = keep_out_mask(self.keep_outs, self.static_costmap)
+        c = self.config
+        if mask is None or c.timed_keep_out_passes <= 0:
+            return mask
+        mask |= self.deadlines <= c.timed_keep_out_horizon_s
+        deadlines = np.where(mask, self.deadlines, np.inf)
+        late, field_ = self._too_late(deadlines, c.timed_keep_out_margin_s, passes=c.timed_keep_out_passes)
+        return mask if field_ is None else mask & late
+
+    def _too_late(self, deadlines: np.ndarray, margin_s: float, passes: int) -> tuple[np.ndarray, DistanceField | None]:
+        """The cells of the static costmap the robot would reach later than ``margin_s`` before their
+        ``deadlines`` (seconds until an obstacle covers them), and the distance field that avoids them
+        (None when the robot's cell is off the map).
+
+        Arrival: ``timing_reaction_s``, the turn toward the cell at ``timing_turn_speed_radps`` (forward or
+        backward, :meth:`evade` reverses), then the cheapest way at ``timing_speed_mps``. Dijkstra with
+        deadlines, by passes: the cells reached too late are closed and the search repeated (closing cells
+        only delays the others), until nothing changes or ``passes`` searches have been made. The robot's
+        own cell is never late.
+        """
+        c = self.config
+        costmap = self.static_costmap
+        here = np.array([self.pose.x, self.pose.y])
+        root = costmap.world_to_cell(here)
+        to_cells = cell_centres(costmap) - here
+        off = np.abs(angle_wrap(np.arctan2(to_cells[..., 1], to_cells[..., 0]) - self.pose.yaw))
+        turn_s = np.minimum(off, math.pi - off) / c.timing_turn_speed_radps
+        planner = self.navigator.timing_planner
+        late = np.zeros(costmap.shape, dtype=bool)
+        for _ in range(passes):
+            field_ = planner.distance_field(costmap.with_keep_out(late), here)
+            if not field_.ok:
+                return late, None
+            arrival = c.timing_reaction_s + turn_s + field_.costs / c.timing_speed_mps
+            now_late = late | (np.isfinite(arrival) & (arrival > deadlines - margin_s))
+            if costmap.contains_cell(root):
+                now_late[root[0], root[1]] = False
+            if np.array_equal(now_late, late):
+                return late, field_
+            late = now_late
+        field_ = planner.distance_field(costmap.with_keep_out(late), here)
+        return late, field_ if field_.ok else None
+
     def _widened(self, extra_m: float) -> list[KeepOut]:
         return [replace(k, radius_m=k.radius_m + extra_m) for k in self.keep_outs]
 
     def _threatened(self) -> bool:
         """Whether an obstacle walking on will still pass within its keep-out radius (+ ``refuge_comfort_m``)
-        of the robot: an evasion under way goes on to its refuge until then."""
+        of the robot (on its way back from a wall: within ``timed_keep_out_horizon_s``): an evasion under
+        way goes on to its refuge until then."""
         here = np.array([self.pose.x, self.pose.y])
-        return any(bool(np.isfinite(k.time_to_reach(here))) for k in self._widened(self.config.refuge_comfort_m))
+        horizon_s = self.config.timed_keep_out_horizon_s
+        for k in self._widened(self.config.refuge_comfort_m):
+            t = float(replace(k, turn_m=math.inf).time_to_reach(here))
+            if math.isfinite(t) or float(k.time_to_reach(here)) <= horizon_s:
+                return True
+        return False
 
     def recover(self) -> None:
         """Run the configured recovery behaviours, then replan."""
@@ -703,21 +782,24 @@ class NavigationRun:
         self.recoveries += 1
         self.replan()
 
-    def _path_ahead(self) -> np.ndarray:
-        """The current path from the follower's progress on (the whole path if it cannot tell)."""
+    def _path_ahead(self, distance_m: float = math.inf) -> np.ndarray:
+        """The current path from the follower's progress on (the whole path if it cannot tell), its first
+        ``distance_m`` only."""
         follower = self.navigator.follower
         if self.path is None:
             return np.zeros((0, 2))
         remaining = follower.remaining_path() if hasattr(follower, "remaining_path") else None
-        return self.path if remaining is None or len(remaining) == 0 else remaining
+        ahead = self.path if remaining is None or len(remaining) == 0 else remaining
+        if math.isfinite(distance_m):
+            steps = np.linalg.norm(np.diff(ahead, axis=0), axis=1)
+            ahead = ahead[: int(np.searchsorted(np.cumsum(steps), distance_m)) + 2]
+        return ahead
 
     def _path_blocked(self) -> bool:
         """Whether the path ahead (``blocked_check_distance_m``) now crosses the lethal zone."""
-        ahead = self._path_ahead()
+        ahead = self._path_ahead(self.config.blocked_check_distance_m)
         if len(ahead) == 0:
             return False
-        steps = np.linalg.norm(np.diff(ahead, axis=0), axis=1)
-        ahead = ahead[: int(np.searchsorted(np.cumsum(steps), self.config.blocked_check_distance_m)) + 2]
         lethal = self.costmap.is_lethal(ahead)
         if not lethal.any():
             return False

@@ -596,8 +596,9 @@ class NavigationRun:
         return bool(self.costmap.keep_out[rc[inside, 0], rc[inside, 1]].any())
 
     def evade(self) -> None:
-        """One control cycle out of a moving obstacle's way: follow the path to a refuge (the nearest
-        reachable cell outside every keep-out; cells toward the obstacle cost more), or wait there."""
+        """One control cycle out of a moving obstacle's way: follow the path to a refuge (:meth:`_refuge`:
+        one reached in time and clear of every obstacle's way, else the nearest cell outside the
+        keep-outs), backing up when it lies behind, or wait there."""
         navigator = self.navigator
         follower = navigator.follower
         if self.refuge_path is None or self._refuge_unsafe():

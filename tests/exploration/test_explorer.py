@@ -161,3 +161,112 @@ def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
     seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"
+
+
+def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
+    """A robot waiting for a person to pass a door is not making no progress; the allowance is bounded."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(goal, [goal]))
+    verdicts = {}
+
+    class _Navigator:
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            verdicts["timeout_s"] = timeout_s
+            for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
+                run = SimpleNamespace(t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded)
+                verdicts[(elapsed, yielded)] = should_stop(run)
+            return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
+
+    clock = SimpleNamespace(now=lambda: 0.0)
+    robot = SimpleNamespace(clock=clock, stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    config = ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9, max_time_s=1e9)
+    explorer = Explorer(robot, mapper, _Navigator(), config)
+    selected = []
+
+    def once(center, frontier):  # one goal, then nothing left
+        selected.append(goal)
+        return FrontierSelection(goal, [goal]) if len(selected) == 1 else FrontierSelection(None, [])
+
+    monkeypatch.setattr(explorer, "_select", once)
+    explorer.explore(target_class=None)
+    assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 60.0
+    assert verdicts[(40.0, 0.0)] == "no progress"  # 40 s of driving
+    assert verdicts[(40.0, 15.0)] is None  # 25 s of driving, 15 s waiting
+    assert verdicts[(85.0, 80.0)] is None  # 25 s over the 60 s allowance
+    assert verdicts[(95.0, 80.0)] == "no progress"  # 35 s over the allowance
+    assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
+
+
+def test_a_goal_given_up_again_and_again_is_banned_though_its_point_jitters(monkeypatch):
+    """Two goals taking turns ("better frontier", then "frontier gone"): the snapped point of each moves a
+    few centimetres from one selection to the next, and it is still the same goal."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    rng = np.random.default_rng(0)
+    calls = []
+
+    def select(center, frontier):
+        xy = np.array([3.0, 0.0]) + rng.uniform(-0.08, 0.08, 2)
+        if explorer._is_banned(xy[None])[0]:
+            return FrontierSelection(None, [])
+        goal = FrontierCandidate(xy, 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+        return FrontierSelection(goal, [goal])
+
+    class _Navigator:
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            calls.append(goal)
+            assert len(calls) <= 20, "the goal keeps coming back"
+            return NavigationResult(False, "better frontier" if len(calls) % 2 else "frontier gone", 0.0, 4.0, 0, 0)
+
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    explorer = Explorer(robot, mapper, _Navigator(), ExplorerConfig(initial_turn=False))
+    monkeypatch.setattr(explorer, "_select", select)
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
+    result = explorer.explore(target_class=None)
+    assert result.reason == "explored"
+    # three give-ups ban it ("no progress"); that is transient, so the final retry gives it one more try
+    assert len(calls) == 4, len(calls)
+    assert not [b for b in result.blacklisted if b[2] != "no progress"]
+
+
+def test_a_frontier_goal_in_a_walkers_way_is_moved_beside_it():
+    """A goal in the middle of a corridor a person walks is snapped to the nearest cell outside the person's
+    way (within the snap radius); with no such cell it stays where it is."""
+    from types import SimpleNamespace
+
+    from anywherevla.navigation.motion.costmap import Costmap
+    from anywherevla.navigation.motion.moving_obstacles import KeepOut, keep_out_deadlines
+    from anywherevla.navigation.motion.navigator import NavigatorConfig
+    from anywherevla.navigation.motion.planner import GlobalPlanner
+    from tests.motion import snapshot, walled_room
+
+    config = NavigatorConfig()
+    costmap = Costmap.from_snapshot(snapshot(walled_room(8.0, 2.4)), config.costmap)  # a corridor, y 0..2.4
+    field_ = GlobalPlanner(config.planner).distance_field(costmap, (1.0, 1.2))
+    person = KeepOut(np.array([6.0, 1.2]), np.array([7.0, 1.2]), radius_m=0.5, speed_mps=0.8)  # walking east
+    walkway = np.isfinite(keep_out_deadlines([person], costmap))
+    explorer = Explorer(SimpleNamespace(), SimpleNamespace(), None, ExplorerConfig())
+
+    goal = np.array([6.5, 1.25])
+    snapped = explorer._snap(field_, goal, walkway)
+    assert abs(snapped[1] - 1.2) >= 0.5 and np.linalg.norm(snapped - goal) <= explorer.config.goal_snap_radius_m
+    assert field_.reachable(snapped[None])[0]
+    behind = np.array([3.0, 1.25])  # the person walks away from it: not in its way
+    assert np.array_equal(explorer._snap(field_, behind, walkway), behind)
+    assert np.array_equal(explorer._snap(field_, goal, None), goal)
+    everywhere = np.ones_like(walkway)
+    assert np.array_equal(explorer._snap(field_, goal, everywhere), goal)

@@ -93,7 +93,8 @@ def test_slows_down_near_obstacles_and_on_tight_curves():
     v_wall, _, _ = RegulatedPurePursuit(config).step(Pose2D(0.0, 0.0, math.pi / 2), path, tight)
     assert not tight.is_lethal([0.0, 0.0])
     assert v_open == pytest.approx(0.3) and v_wall == pytest.approx(0.3 * 0.48 / 0.6, rel=0.05)
-    arc = np.stack([np.sin(np.linspace(0, 1.2, 40)) * 0.4, 0.4 - np.cos(np.linspace(0, 1.2, 40)) * 0.4], axis=1)
+    r = 0.6 * config.regulated_min_radius_m  # an arc tighter than the regulation's radius
+    arc = np.stack([np.sin(np.linspace(0, 1.2, 40)) * r, r - np.cos(np.linspace(0, 1.2, 40)) * r], axis=1)
     v_curve, w_curve, _ = RegulatedPurePursuit(config).step(Pose2D(0.0, 0.0, 0.0), arc, None)
     assert v_curve < 0.3 and w_curve > 0.0
 

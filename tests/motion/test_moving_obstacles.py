@@ -92,6 +92,37 @@ def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
     assert keep_out.along(robot) > 0 and abs(keep_out.across(robot)) < 0.1
 
 
+def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
+    """A person who stopped for the robot will walk on once it may: the robot is still in its way (and must
+    make way, not wait for the person); after paused_memory_s a standing person is just a disc."""
+    config = MovingObstacleConfig()
+    tracker = MovingObstacleTracker(config, robot_radius_m=0.28)
+    grid = _room_snapshot()
+    robot = np.array([4.0, 2.0])
+    seq = 0
+    for seq in range(25):  # 2.5 s at 10 Hz toward the robot at 0.8 m/s, then stands 0.6 m short of it
+        person = np.array([1.4 + 0.08 * min(seq, 15), 2.0])
+        tracker.update(
+            _scan(np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)]), robot, seq),
+            _pose_matrix(robot),
+            grid,
+        )
+    assert tracker.moving_tracks() == []  # it stands
+    (paused,) = tracker.keep_outs()
+    assert paused.speed_mps == pytest.approx(0.8, abs=0.1) and paused.contains(robot + [0.4, 0.0])
+    assert np.linalg.norm(paused.start - person) < 0.1 and not paused.contains(person - [0.8, 0.0])
+    points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
+    stop_s = 1.5  # when it stopped
+    for seq in range(25, 25 + int(round((config.paused_memory_s + 1.0) * 10))):  # it goes on standing
+        tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+        if seq * 0.1 - stop_s < config.paused_memory_s - 1.0:
+            assert tracker.keep_outs()[0].contains(robot + [0.4, 0.0]), seq
+    (standing,) = tracker.keep_outs()
+    assert standing.speed_mps == 0.0 and not standing.contains(robot + [0.4, 0.0])
+    with pytest.raises(ValueError, match="paused_memory_s"):
+        MovingObstacleConfig(paused_memory_s=-1.0)
+
+
 def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
     grid = _room_snapshot(stool_xy=(4.0, 1.0))
     tracker = MovingObstacleTracker()

@@ -388,3 +388,38 @@ def test_steps_aside_for_a_person_walking_down_the_corridor_at_it(tmp_path):
         assert math.hypot(truth.x - 6.0, truth.y + 2.0) <= 0.06
     finally:
         robot.disconnect()
+
+
+def test_a_refuge_the_robot_stalls_short_of_is_given_up_with_its_neighbourhood():
+    """Squeezed against a wall, the last stretch to a refuge can stay blocked: after stuck_timeout_s
+    without progress the refuge (and the cells near it) is dropped and another chosen; waiting at a
+    refuge reached is not stalling."""
+    from types import SimpleNamespace
+
+    t = {"now": 0.0}
+    run = NavigationRun.__new__(NavigationRun)
+    run.config = NavigatorConfig()
+    run.clock = SimpleNamespace(now=lambda: t["now"])
+    run.pose = Pose2D(0.0, 0.0, 0.0)
+    run.refuge_path = np.array([[0.0, 0.0], [0.25, 0.0], [0.5, 0.0]])
+    run.refuge_progress = (run.pose, 0.0)
+    run.failed_refuges = []
+    stuck_s = run.config.stuck_timeout_s
+    t["now"] = stuck_s - 1.0
+    assert not run._refuge_stalled()
+    t["now"] = stuck_s + 0.1
+    assert run._refuge_stalled()
+    run.pose = Pose2D(0.2, 0.0, 0.0)  # it got on: the clock starts again
+    assert not run._refuge_stalled()
+    t["now"] += stuck_s + 0.1
+    assert run._refuge_stalled()
+    run.pose = Pose2D(0.48, 0.0, 0.0)  # at the refuge: waiting there is fine
+    run.refuge_progress = (run.pose, 0.0)
+    assert not run._refuge_stalled()
+
+    costmap = Costmap.from_snapshot(snapshot(walled_room(4.0, 4.0)))
+    run.failed_refuges = [np.array([1.0, 1.0])]
+    ok = run._not_failed(costmap)
+    centres = costmap.cell_to_world(np.argwhere(np.ones(costmap.shape, bool)))
+    near = np.linalg.norm(centres - [1.0, 1.0], axis=1) <= run.config.refuge_failed_radius_m
+    assert not ok.reshape(-1)[near].any() and ok.reshape(-1)[~near].all()

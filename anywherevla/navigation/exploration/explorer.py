@@ -3,7 +3,7 @@ found or no valid frontier is left.
 
 Guards against the failure modes frontier explorers are known for:
 - a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
-  and the reason is logged;
+  and the reason is logged; the time a goal gets does not count the time spent giving way to people;
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
   clearly nearer (``switch_ratio``) or the current one stopped being a frontier;
 - a goal reached whose frontier is still there (the camera cannot see past something) is
@@ -50,6 +50,9 @@ class ExplorerConfig:
     target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
     blacklist_radius_m: float = 0.5
     goal_timeout_s: float = 30.0  # a single frontier goal gets this long
+    # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
+    # not count against goal_timeout_s, up to this much per goal
+    goal_yield_allowance_s: float = 60.0
     switch_ratio: float = 0.6  # a new goal replaces the current one when nearer than this fraction
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
@@ -137,6 +140,9 @@ class Explorer:
             self._turn_in_place(found)
         retries = c.retries_of_transient_failures
         interrupted: dict[tuple, int] = {}
+        # goals given up for another at a re-evaluation: the snapped point moves a little with the map
+        # from one selection to the next, so the same goal is any one within the blacklist radius
+        given_up: list[np.ndarray] = []
         while elapsed() < timeout:
             target = found()
             if target is not None:
@@ -177,7 +183,7 @@ class Explorer:
             def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
-                if run.now() - run.t0 > c.goal_timeout_s:
+                if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > c.goal_timeout_s:
                     return "no progress"
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
@@ -186,7 +192,7 @@ class Explorer:
 
             nav = self.navigator.navigate_to(
                 Pose2D(float(goal_xy[0]), float(goal_xy[1]), goal.yaw),
-                timeout_s=min(c.goal_timeout_s + 5.0, max(1.0, timeout - elapsed())),
+                timeout_s=min(c.goal_timeout_s + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())),
                 should_stop=should_stop,
             )
             result.distance_m += nav.distance_travelled_m
@@ -204,9 +210,9 @@ class Explorer:
                 else:
                     self._blacklist_if_still_frontier(goal.xy, center, goal_config)
             elif nav.reason in ("frontier gone", "better frontier"):
-                key = tuple(np.round(goal_xy, 1))
-                interrupted[key] = interrupted.get(key, 0) + 1
-                if interrupted[key] >= 3:  # the same goal keeps coming back without being reached
+                given_up.append(goal_xy)
+                same = np.linalg.norm(np.array(given_up) - goal_xy, axis=1) < c.blacklist_radius_m
+                if same.sum() >= 3:  # the same goal keeps coming back without being reached
                     self._ban(goal_xy, "no progress")
             elif nav.reason in GOAL_MOVED_FAILURES:
                 # the map around the goal changed since it was snapped: select and snap it again
@@ -229,9 +235,10 @@ class Explorer:
         pose = self.mapper.pose
         costmap = Costmap.from_snapshot(snapshot, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
         field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
+        walkway = self.navigator.walkways(costmap)
 
         def path_check(goals: np.ndarray) -> np.ndarray:
-            snapped = [self._snap(field_, g) for g in goals]
+            snapped = [self._snap(field_, g, walkway) for g in goals]
             for g, s in zip(goals, snapped, strict=True):
                 if s is not None:
                     self._snapped[tuple(np.round(g, 3))] = s
@@ -244,23 +251,37 @@ class Explorer:
         self.last_selection = selection
         return selection
 
-    def _snap(self, field_, goal_xy: np.ndarray) -> np.ndarray | None:
+    def _snap(self, field_, goal_xy: np.ndarray, walkway: np.ndarray | None = None) -> np.ndarray | None:
         """The goal, or the nearest reachable cell within ``goal_snap_radius_m`` when the goal itself is too
-        close to an obstacle (frontier goals near walls often are)."""
-        if field_.reachable(goal_xy[None, :])[0]:
-            return goal_xy
+        close to an obstacle (frontier goals near walls often are), or lies in a moving obstacle's way
+        (``walkway``: the middle of a corridor a person walks, where the robot would have to make way
+        again and again); in such a way only when there is no other cell within the radius."""
         costmap = field_.costmap
         rc = costmap.world_to_cell(goal_xy)
+        in_way = walkway is not None and bool(costmap.contains_cell(rc)) and bool(walkway[rc[0], rc[1]])
+        if field_.reachable(goal_xy[None, :])[0] and not in_way:
+            return goal_xy
         r = int(np.ceil(self.config.goal_snap_radius_m / costmap.resolution_m))
         r0, c0 = max(rc[0] - r, 0), max(rc[1] - r, 0)
         window = field_.costs[r0 : rc[0] + r + 1, c0 : rc[1] + r + 1]
         if window.size == 0:
             return None
-        rows, cols = np.nonzero(np.isfinite(window))
+        reachable = np.isfinite(window)
+        if walkway is not None:
+            aside = reachable & ~walkway[r0 : rc[0] + r + 1, c0 : rc[1] + r + 1]
+            snapped = self._nearest(costmap, goal_xy, aside, r0, c0)
+            if snapped is not None:
+                return snapped
+            if field_.reachable(goal_xy[None, :])[0]:
+                return goal_xy
+        return self._nearest(costmap, goal_xy, reachable, r0, c0)
+
+    def _nearest(self, costmap, goal_xy: np.ndarray, window: np.ndarray, r0: int, c0: int) -> np.ndarray | None:
+        """The centre of the window's true cell nearest the goal, when within ``goal_snap_radius_m``."""
+        rows, cols = np.nonzero(window)
         if len(rows) == 0:
             return None
-        cells = np.stack([rows + r0, cols + c0], axis=1)
-        xy = costmap.cell_to_world(cells)
+        xy = costmap.cell_to_world(np.stack([rows + r0, cols + c0], axis=1))
         d = np.linalg.norm(xy - goal_xy, axis=1)
         k = int(np.argmin(d))
         return xy[k] if d[k] <= self.config.goal_snap_radius_m else None

@@ -51,12 +51,13 @@ class FollowerConfig:
     lookahead_time_s: float = 1.5
     min_lookahead_m: float = 0.3
     max_lookahead_m: float = 0.6
-    # Curvature regulation: on arcs tighter than this radius the speed falls in proportion.
-    regulated_min_radius_m: float = 0.9
+    # Curvature regulation: on arcs tighter than this radius the speed falls in proportion (the radius the
+    # speed limits allow at full speed, 0.3 / 0.8; Nav2's 0.9 m slowed most of every frontier goal's path)
+    regulated_min_radius_m: float = 0.4
     # Proximity regulation: closer than this to an occupied cell, the speed scales with the distance.
     slow_near_obstacle_distance_m: float = 0.6
     # Approach regulation: within this path length of the goal, the speed scales with what is left.
-    approach_slowdown_distance_m: float = 0.6
+    approach_slowdown_distance_m: float = 0.3
     # Turn in place when the carrot is farther off the heading than this.
     rotate_to_heading_min_angle_rad: float = 0.785
     # Tight spots (the arc to the carrot clips the lethal zone): a close carrot, slow, heading first

@@ -75,6 +75,9 @@ class MovingObstacleConfig:
     horizon_s: float = 8.0
     max_sweep_m: float = 6.0
     margin_m: float = 0.05
+    # A walker that stops (for the robot in its way, or to turn round) keeps its way this long: it is
+    # expected to walk on, and a robot standing in front of it must make way
+    paused_memory_s: float = 20.0
     # Trail: occupied cells within the track's radius plus this of its positions over trail_s are freed
     trail_s: float = 3.0
     trail_margin_m: float = 0.12
@@ -86,6 +89,8 @@ class MovingObstacleConfig:
                 raise ValueError(f"MovingObstacleConfig.{name} must be a positive number, got {value!r}")
         if self.max_height_m <= self.min_height_m:
             raise ValueError("MovingObstacleConfig: max_height_m must exceed min_height_m")
+        if not self.paused_memory_s >= 0:
+            raise ValueError(f"MovingObstacleConfig.paused_memory_s must be seconds >= 0, got {self.paused_memory_s!r}")
 
 
 @dataclass
@@ -98,6 +103,9 @@ class Track:
     radii: list[float] = field(default_factory=list)
     radius_m: float = 0.2
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    # the way it last walked (at the fastest it has walked) and when that was (None: never seen walking)
+    walk_velocity: np.ndarray | None = None
+    walked_s: float = -math.inf
 
     @property
     def position(self) -> np.ndarray:
@@ -324,6 +332,10 @@ class MovingObstacleTracker:
                 best.radii.pop(0)
             best.radius_m = float(np.median(best.radii))
             best.velocity = self._velocity(best)
+            if best.speed_mps >= c.moving_speed_mps:  # its way, at the fastest it has walked (it slows to stop)
+                before = 0.0 if best.walk_velocity is None else float(np.hypot(*best.walk_velocity))
+                fastest = max(best.speed_mps, before)
+                best.walk_velocity, best.walked_s = best.velocity * (fastest / best.speed_mps), t
 
     def _velocity(self, track: Track) -> np.ndarray:
         c = self.config
@@ -348,7 +360,8 @@ class MovingObstacleTracker:
         return [tr for tr in self.tracks if tr.speed_mps >= self.config.moving_speed_mps]
 
     def keep_outs(self, now_s: float | None = None) -> list[KeepOut]:
-        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead, a
+        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead (a
+        walker that stopped less than ``paused_memory_s`` ago: the way it walked, from where it stands), a
         standing one's disc (the grid's cells under it are given back as its trail, so the disc is what
         keeps the planner off it)."""
         c = self.config
@@ -356,13 +369,16 @@ class MovingObstacleTracker:
         for tr in self.tracks:
             t = tr.last_seen_s if now_s is None else now_s
             radius = tr.radius_m + self.robot_radius_m + c.margin_m
-            if tr.speed_mps < c.moving_speed_mps:  # standing (or turning round): its disc
+            if tr.speed_mps >= c.moving_speed_mps:
+                here, velocity = tr.predicted(t), tr.velocity
+            elif tr.walk_velocity is not None and t - tr.walked_s <= c.paused_memory_s:
+                here, velocity = tr.position, tr.walk_velocity  # paused: it walks on once it may
+            else:  # standing: its disc
                 out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position, tr.radius_m))
                 continue
-            here = tr.predicted(t)
-            direction = tr.velocity / tr.speed_mps
-            length = min(tr.speed_mps * c.horizon_s, c.max_sweep_m)
-            out.append(KeepOut(here, here + direction * length, radius, tr.speed_mps, here, tr.radius_m))
+            speed = float(np.hypot(*velocity))
+            length = min(speed * c.horizon_s, c.max_sweep_m)
+            out.append(KeepOut(here, here + velocity / speed * length, radius, speed, here, tr.radius_m))
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:

@@ -152,6 +152,9 @@ class NavigatorConfig:
     # costs this many metres of path more: a doorway or a room beside the corridor is better.
     refuge_comfort_m: float = 0.3
     refuge_uncomfortable_penalty_m: float = 3.0
+    # A refuge the robot stalls short of (stuck_timeout_s without progress) is given up, and with it the
+    # cells this close to it, for the rest of the navigation
+    refuge_failed_radius_m: float = 0.3
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -211,6 +214,7 @@ class NavigationResult:
     distance_travelled_m: float = 0.0
     final_pose: Pose2D | None = None
     evasions: int = 0  # times the robot stepped out of a moving obstacle's way
+    yielded_s: float = 0.0  # of time_s, spent stepping out of a moving obstacle's way or waiting for it
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -385,6 +389,17 @@ class Navigator:
         self.tracker.update(scan, pose.as_matrix() @ scan.lidar_to_base, snapshot, self.robot.clock.now())
         return self.tracker.keep_outs(self.robot.clock.now())
 
+    def walkways(self, costmap: Costmap) -> np.ndarray | None:
+        """The cells of ``costmap`` in a tracked moving obstacle's way: its keep-out disc's sweep along its
+        line, walking on (and back from the wall it walks at, with ``turns_at_walls``); None when no
+        obstacle is tracked. A goal there is one the robot cannot stand at for long."""
+        keep_outs = self.tracker.keep_outs(self.robot.clock.now()) if self.config.moving_obstacles.enabled else []
+        if not keep_outs:
+            return None
+        if self.config.turns_at_walls:
+            keep_outs = with_turns(keep_outs, costmap)
+        return np.isfinite(keep_out_deadlines(keep_outs, costmap))
+
     def _read_pose(self) -> Pose2D:
         pose = self.pose_source.update() if self.pose_source is not None else self.mapper.pose
         if pose is None:
@@ -396,7 +411,8 @@ class NavigationRun:
     """The state of one ``navigate_to`` call, and what a recovery behaviour may use.
 
     Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
-    ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far). Act: ``drive(v, w)`` commands the base for
+    ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far), ``yielded_s`` (the time spent so far stepping
+    out of a moving obstacle's way or waiting for it to pass). Act: ``drive(v, w)`` commands the base for
     one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
     ``timed_out()`` tell the time on the robot's clock.
     """
@@ -434,7 +450,10 @@ class NavigationRun:
         self.refuge_path: np.ndarray | None = None
         self.refuge_safe = False  # the refuge was chosen clear of every obstacle's way (not just outside)
         self.refuge_reverse = False  # the robot backs up to it (it lies behind)
+        self.refuge_progress: tuple[Pose2D, float] | None = None  # where and when the robot last got on
+        self.failed_refuges: list[np.ndarray] = []  # refuges the robot stalled on the way to
         self.evasions = 0
+        self.yielded_s = 0.0  # time spent evading or waiting for moving obstacles
 
     # -- the loop --
     def now(self) -> float:
@@ -525,7 +544,9 @@ class NavigationRun:
                 if reason:
                     return reason
             if self._endangered() or (self.refuge_path is not None and self._threatened()):
+                started = self.now()
                 self.evade()
+                self.yielded_s += self.now() - started
                 checkpoint, checkpoint_s, failing_since = self.pose, self.now(), None
                 continue
             if self.refuge_path is not None:  # the obstacle has passed: back to the goal
@@ -544,7 +565,9 @@ class NavigationRun:
                 elif failing_since is None:
                     failing_since = self.now()
             if self.last_failure == MOVING_OBSTACLE:
+                started = self.now()
                 self.drive(0.0, 0.0)
+                self.yielded_s += self.now() - started
                 checkpoint, checkpoint_s = self.pose, self.now()
                 continue
             if failing_since is not None:
@@ -601,10 +624,16 @@ class NavigationRun:
         keep-outs), backing up when it lies behind, or wait there."""
         navigator = self.navigator
         follower = navigator.follower
+        if self.refuge_path is not None and self._refuge_stalled():
+            end = self.refuge_path[-1]
+            logger.info("navigation: no way on to the refuge (%.2f, %.2f); choosing another", end[0], end[1])
+            self.failed_refuges.append(end.copy())
+            self.refuge_path = None
         if self.refuge_path is None or self._refuge_unsafe():
             self.refuge_path = self._refuge()
             follower.reset()
             self.refuge_reverse = self.refuge_path is not None and _behind(self.pose, self.refuge_path)
+            self.refuge_progress = (self.pose, self.now())
             if self.refuge_path is not None:
                 self.evasions += 1
                 navigator.evasions += 1
@@ -646,6 +675,25 @@ class NavigationRun:
             return False
         return bool(self.navigator.planner.plan(self.static_costmap, (self.pose.x, self.pose.y), self.goal_xy))
 
+    def _refuge_stalled(self) -> bool:
+        """Whether the robot, short of its refuge, has not moved ``progress_distance_m`` for
+        ``stuck_timeout_s`` (the follower finds the last stretch blocked: a refuge squeezed against a wall)."""
+        c = self.config
+        pose, since = self.refuge_progress
+        if _moved(pose, self.pose, c.progress_distance_m):
+            self.refuge_progress = (self.pose, self.now())
+            return False
+        end = self.refuge_path[-1]
+        short = math.hypot(self.pose.x - end[0], self.pose.y - end[1]) > 2 * c.follower.goal_tolerance_m
+        return short and self.now() - since >= c.stuck_timeout_s
+
+    def _not_failed(self, costmap: Costmap) -> np.ndarray:
+        """Cells farther than ``refuge_failed_radius_m`` from every refuge the robot stalled on the way to."""
+        ok = np.ones(costmap.shape, dtype=bool)
+        for end in self.failed_refuges:
+            ok &= np.linalg.norm(cell_centres(costmap) - end, axis=-1) > self.config.refuge_failed_radius_m
+        return ok
+
     def _refuge_unsafe(self) -> bool:
         c = self.config
         end = self.refuge_path[-1]
@@ -670,7 +718,7 @@ class NavigationRun:
         if not field_.ok:
             return None
         costs = field_.costs
-        unsafe = costmap.lethal | keep_out_mask(self.keep_outs, costmap, c.refuge_margin_m)
+        unsafe = costmap.lethal | keep_out_mask(self.keep_outs, costmap, c.refuge_margin_m) | ~self._not_failed(costmap)
         score = np.where(np.isfinite(costs) & ~unsafe & (costs <= c.refuge_max_cost_m), costs, np.inf)
         if not np.isfinite(score).any():
             return None
@@ -702,6 +750,7 @@ class NavigationRun:
         comfortable = np.isinf(keep_out_deadlines(self._widened(c.refuge_comfort_m), costmap))
         costs = field_.costs
         ok = np.isfinite(costs) & clear & ~costmap.lethal & ~late & (costs <= c.refuge_max_cost_m)
+        ok &= self._not_failed(costmap)
         if not ok.any():
             return None
         score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_uncomfortable_penalty_m), np.inf)
@@ -819,6 +868,7 @@ class NavigationRun:
             distance_travelled_m=float(self.travelled_m),
             final_pose=self.pose,
             evasions=self.evasions,
+            yielded_s=float(self.yielded_s),
         )
 
 

@@ -270,3 +270,52 @@ def test_a_frontier_goal_in_a_walkers_way_is_moved_beside_it():
     assert np.array_equal(explorer._snap(field_, goal, None), goal)
     everywhere = np.ones_like(walkway)
     assert np.array_equal(explorer._snap(field_, goal, everywhere), goal)
+
+
+def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again(monkeypatch):
+    """The goal was selected with nobody in view; now the robot waits for a person whose way covers the
+    goal: the navigation ends and the goal is selected (and snapped) again, and after a few tries banned."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.costmap import Costmap
+    from anywherevla.navigation.motion.navigator import MOVING_OBSTACLE, NavigationResult
+    from anywherevla.robots.interface import Pose2D
+    from tests.motion import snapshot, walled_room
+
+    costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 2.4)))
+    lane = np.zeros(costmap.shape, dtype=bool)
+    lane[costmap.world_to_cell(np.array([0.0, 0.9]))[0] : costmap.world_to_cell(np.array([0.0, 1.5]))[0], :] = True
+    goal = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 100, np.array([3.5, 1.2]), 40, 3.0)
+    reasons = []
+
+    class _Navigator:
+        def walkways(self, costmap_):
+            return lane
+
+        def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
+            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, static_costmap=costmap, last_failure=None)
+            assert should_stop(run) is None  # driving: fine
+            run.last_failure = MOVING_OBSTACLE  # waiting for the person
+            reasons.append(should_stop(run))
+            return NavigationResult(False, reasons[-1] or MOVING_OBSTACLE, 0.0, 1.0, 0, 0)
+
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    explorer = Explorer(robot, mapper, _Navigator(), ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9))
+
+    def select(center, frontier):
+        if explorer._is_banned(goal.xy[None])[0]:
+            return FrontierSelection(None, [])
+        return FrontierSelection(goal, [goal])
+
+    monkeypatch.setattr(explorer, "_select", select)
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
+    result = explorer.explore(target_class=None)
+    assert reasons[0] == "goal in a walker's way"
+    # selected again goal_collision_reselects times, then banned for it (a transient reason: one more try)
+    tries = explorer.config.goal_collision_reselects + 1
+    assert len(reasons) == tries + 1, reasons
+    assert result.reason == "explored" and result.goals_failed == 2
+    assert not explorer._in_walkway(costmap, np.array([3.0, 0.5]))

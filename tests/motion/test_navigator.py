@@ -384,6 +384,7 @@ def test_steps_aside_for_a_person_walking_down_the_corridor_at_it(tmp_path):
         assert watch.contacts == set(), (watch.contacts, result)
         assert sim.collision_steps == 0
         assert result.evasions >= 1, result  # it did have to step aside
+        assert 0.0 < result.yielded_s < result.time_s, result  # time that a goal's timeout does not count
         assert result.success, result
         assert math.hypot(truth.x - 6.0, truth.y + 2.0) <= 0.06
     finally:

@@ -34,13 +34,25 @@ from anywherevla.navigation.exploration.frontiers import (
 )
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.navigation.motion.navigator import MOVING_OBSTACLE
 from anywherevla.robots.interface import Pose2D
 
 logger = logging.getLogger(__name__)
 
-TRANSIENT_FAILURES = ("stuck", "timeout", "no progress", "no path", "goal in collision", "moving obstacle in the way")
+# The robot waits for a walker to pass, and its goal lies in the walker's way (selected before the walker
+# was in view): the goal is selected and snapped again, beside the way
+GOAL_IN_WALKWAY = "goal in a walker's way"
+TRANSIENT_FAILURES = (
+    "stuck",
+    "timeout",
+    "no progress",
+    "no path",
+    "goal in collision",
+    MOVING_OBSTACLE,
+    GOAL_IN_WALKWAY,
+)
 # The navigator's reasons for a goal that is not where the robot can stand (on the map as it is now)
-GOAL_MOVED_FAILURES = ("goal in collision", "goal in unknown space")
+GOAL_MOVED_FAILURES = ("goal in collision", "goal in unknown space", GOAL_IN_WALKWAY)
 
 
 @dataclass
@@ -185,6 +197,8 @@ class Explorer:
                     return "target found"
                 if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > c.goal_timeout_s:
                     return "no progress"
+                if run.last_failure == MOVING_OBSTACLE and self._in_walkway(run.static_costmap, goal_xy):
+                    return GOAL_IN_WALKWAY
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
                     return self._reevaluate(run, goal, goal_xy, center, goal_config)
@@ -258,8 +272,7 @@ class Explorer:
         again and again); in such a way only when there is no other cell within the radius."""
         costmap = field_.costmap
         rc = costmap.world_to_cell(goal_xy)
-        in_way = walkway is not None and bool(costmap.contains_cell(rc)) and bool(walkway[rc[0], rc[1]])
-        if field_.reachable(goal_xy[None, :])[0] and not in_way:
+        if field_.reachable(goal_xy[None, :])[0] and not _covers(walkway, costmap, goal_xy):
             return goal_xy
         r = int(np.ceil(self.config.goal_snap_radius_m / costmap.resolution_m))
         r0, c0 = max(rc[0] - r, 0), max(rc[1] - r, 0)
@@ -285,6 +298,9 @@ class Explorer:
         d = np.linalg.norm(xy - goal_xy, axis=1)
         k = int(np.argmin(d))
         return xy[k] if d[k] <= self.config.goal_snap_radius_m else None
+
+    def _in_walkway(self, costmap: Costmap | None, xy: np.ndarray) -> bool:
+        return costmap is not None and _covers(self.navigator.walkways(costmap), costmap, xy)
 
     def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
         c = self.config
@@ -361,6 +377,12 @@ class Explorer:
         result.blacklisted = self.blacklist
         logger.info("exploration ended: %s after %.1f s", reason, time_s)
         return result
+
+
+def _covers(mask: np.ndarray | None, costmap: Costmap, xy: np.ndarray) -> bool:
+    """Whether the costmap cell under ``xy`` is set in ``mask`` (None: nothing is)."""
+    rc = costmap.world_to_cell(xy)
+    return mask is not None and bool(costmap.contains_cell(rc)) and bool(mask[rc[0], rc[1]])
 
 
 def _with_radius(config: FrontierConfig, radius_m: float) -> FrontierConfig:

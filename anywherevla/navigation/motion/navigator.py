@@ -214,7 +214,7 @@ class NavigationResult:
     distance_travelled_m: float = 0.0
     final_pose: Pose2D | None = None
     evasions: int = 0  # times the robot stepped out of a moving obstacle's way
-    yielded_s: float = 0.0  # of time_s, spent stepping out of a moving obstacle's way or waiting for it
+    yielded_s: float = 0.0  # of time_s, spent stepping out of a walking obstacle's way or waiting for it
 
     def to_dict(self) -> dict:
         out = asdict(self)
@@ -412,7 +412,7 @@ class NavigationRun:
 
     Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
     ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far), ``yielded_s`` (the time spent so far stepping
-    out of a moving obstacle's way or waiting for it to pass). Act: ``drive(v, w)`` commands the base for
+    out of a walking obstacle's way or waiting for it to pass). Act: ``drive(v, w)`` commands the base for
     one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
     ``timed_out()`` tell the time on the robot's clock.
     """
@@ -453,7 +453,7 @@ class NavigationRun:
         self.refuge_progress: tuple[Pose2D, float] | None = None  # where and when the robot last got on
         self.failed_refuges: list[np.ndarray] = []  # refuges the robot stalled on the way to
         self.evasions = 0
-        self.yielded_s = 0.0  # time spent evading or waiting for moving obstacles
+        self.yielded_s = 0.0  # time spent evading or waiting while a walking obstacle is tracked
 
     # -- the loop --
     def now(self) -> float:
@@ -544,9 +544,9 @@ class NavigationRun:
                 if reason:
                     return reason
             if self._endangered() or (self.refuge_path is not None and self._threatened()):
-                started = self.now()
+                started, walker = self.now(), self._walker_in_view()
                 self.evade()
-                self.yielded_s += self.now() - started
+                self.yielded_s += (self.now() - started) if walker else 0.0
                 checkpoint, checkpoint_s, failing_since = self.pose, self.now(), None
                 continue
             if self.refuge_path is not None:  # the obstacle has passed: back to the goal
@@ -565,9 +565,9 @@ class NavigationRun:
                 elif failing_since is None:
                     failing_since = self.now()
             if self.last_failure == MOVING_OBSTACLE:
-                started = self.now()
+                started, walker = self.now(), self._walker_in_view()
                 self.drive(0.0, 0.0)
-                self.yielded_s += self.now() - started
+                self.yielded_s += (self.now() - started) if walker else 0.0
                 checkpoint, checkpoint_s = self.pose, self.now()
                 continue
             if failing_since is not None:
@@ -595,6 +595,11 @@ class NavigationRun:
                 checkpoint, checkpoint_s = self.pose, self.now()
 
     # -- moving obstacles --
+    def _walker_in_view(self) -> bool:
+        """Whether a tracked obstacle walks (or has just stopped walking): time spent making way for one is
+        ``yielded_s``; a standing one (a chair the tracker cannot tell from a person) does not count."""
+        return any(k.speed_mps > 0.0 for k in self.keep_outs)
+
     def _endangered(self) -> bool:
         """Whether the robot stands in a moving obstacle's way without a way out ahead of it.
 

@@ -180,7 +180,7 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
             for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
-                run = SimpleNamespace(t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded)
+                run = SimpleNamespace(t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded, last_failure=None)
                 verdicts[(elapsed, yielded)] = should_stop(run)
             return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
 
@@ -272,9 +272,10 @@ def test_a_frontier_goal_in_a_walkers_way_is_moved_beside_it():
     assert np.array_equal(explorer._snap(field_, goal, everywhere), goal)
 
 
-def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again(monkeypatch):
+def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monkeypatch):
     """The goal was selected with nobody in view; now the robot waits for a person whose way covers the
-    goal: the navigation ends and the goal is selected (and snapped) again, and after a few tries banned."""
+    goal: the navigation ends and the goal is selected (and snapped) again. Selected at the same place
+    again (no room beside the way there), it is waited for."""
     from types import SimpleNamespace
 
     import anywherevla.navigation.exploration.explorer as explorer_module
@@ -287,7 +288,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again(monkeypat
     costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 2.4)))
     lane = np.zeros(costmap.shape, dtype=bool)
     lane[costmap.world_to_cell(np.array([0.0, 0.9]))[0] : costmap.world_to_cell(np.array([0.0, 1.5]))[0], :] = True
-    goal = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 100, np.array([3.5, 1.2]), 40, 3.0)
+    goals = [np.array([3.0, 1.2]), np.array([3.1, 1.25]), np.array([4.5, 1.2])]
     reasons = []
 
     class _Navigator:
@@ -299,23 +300,22 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again(monkeypat
             assert should_stop(run) is None  # driving: fine
             run.last_failure = MOVING_OBSTACLE  # waiting for the person
             reasons.append(should_stop(run))
-            return NavigationResult(False, reasons[-1] or MOVING_OBSTACLE, 0.0, 1.0, 0, 0)
+            return NavigationResult(reasons[-1] is None, reasons[-1] or "reached", 0.0, 1.0, 0, 0)
 
     robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
     mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
     explorer = Explorer(robot, mapper, _Navigator(), ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9))
 
     def select(center, frontier):
-        if explorer._is_banned(goal.xy[None])[0]:
+        if len(reasons) >= len(goals):
             return FrontierSelection(None, [])
+        goal = FrontierCandidate(goals[len(reasons)], 0.0, 100, np.array([3.5, 1.2]), 40, 3.0)
         return FrontierSelection(goal, [goal])
 
     monkeypatch.setattr(explorer, "_select", select)
     monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
     result = explorer.explore(target_class=None)
-    assert reasons[0] == "goal in a walker's way"
-    # selected again goal_collision_reselects times, then banned for it (a transient reason: one more try)
-    tries = explorer.config.goal_collision_reselects + 1
-    assert len(reasons) == tries + 1, reasons
-    assert result.reason == "explored" and result.goals_failed == 2
-    assert not explorer._in_walkway(costmap, np.array([3.0, 0.5]))
+    # the first goal ends; the same place again is waited for (reached); a new place in the way ends again
+    assert reasons == ["goal in a walker's way", None, "goal in a walker's way"], reasons
+    assert result.goals_reached == 1 and result.goals_failed == 0
+    assert not explorer._walkway_goal(costmap, np.array([1.0, 0.5]))  # beside the way

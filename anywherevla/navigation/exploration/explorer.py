@@ -40,7 +40,8 @@ from anywherevla.robots.interface import Pose2D
 logger = logging.getLogger(__name__)
 
 # The robot waits for a walker to pass, and its goal lies in the walker's way (selected before the walker
-# was in view): the goal is selected and snapped again, beside the way
+# was in view): the goal is selected and snapped again, beside the way where there is room (once per
+# place: where there is none, the robot goes on waiting for its turn)
 GOAL_IN_WALKWAY = "goal in a walker's way"
 TRANSIENT_FAILURES = (
     "stuck",
@@ -112,6 +113,7 @@ class Explorer:
         self._blacklist: list[tuple[np.ndarray, str]] = []
         self.last_selection: FrontierSelection | None = None
         self._snapped: dict[tuple, np.ndarray] = {}  # frontier goal -> the reachable point driven to
+        self._walkway_goals: list[np.ndarray] = []  # goals given up once for lying in a walker's way
 
     # ----- public -----------------------------------------------------------------------------------
     def explore(
@@ -197,7 +199,7 @@ class Explorer:
                     return "target found"
                 if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > c.goal_timeout_s:
                     return "no progress"
-                if run.last_failure == MOVING_OBSTACLE and self._in_walkway(run.static_costmap, goal_xy):
+                if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, goal_xy):
                     return GOAL_IN_WALKWAY
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
@@ -299,8 +301,15 @@ class Explorer:
         k = int(np.argmin(d))
         return xy[k] if d[k] <= self.config.goal_snap_radius_m else None
 
-    def _in_walkway(self, costmap: Costmap | None, xy: np.ndarray) -> bool:
-        return costmap is not None and _covers(self.navigator.walkways(costmap), costmap, xy)
+    def _walkway_goal(self, costmap: Costmap | None, xy: np.ndarray) -> bool:
+        """Whether the goal lies in a tracked walker's way, the first time at this place (within the
+        blacklist radius); it is remembered, so that a goal selected there again is waited for."""
+        if costmap is None or self._is_near(self._walkway_goals, xy)[0]:
+            return False
+        if not _covers(self.navigator.walkways(costmap), costmap, xy):
+            return False
+        self._walkway_goals.append(np.asarray(xy, dtype=np.float64))
+        return True
 
     def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
         c = self.config
@@ -359,11 +368,15 @@ class Explorer:
         logger.info("exploration: blacklisted the goal (%.2f, %.2f): %s", xy[0], xy[1], reason)
 
     def _is_banned(self, goals: np.ndarray) -> np.ndarray:
+        return self._is_near([b[0] for b in self._blacklist], goals)
+
+    def _is_near(self, places: list[np.ndarray], goals: np.ndarray) -> np.ndarray:
+        """(K,) whether each goal is within the blacklist radius of one of the places."""
         goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        if not self._blacklist:
+        if not places:
             return np.zeros(len(goals), dtype=bool)
-        banned = np.array([b[0] for b in self._blacklist])
-        return np.min(np.linalg.norm(goals[:, None, :] - banned[None], axis=2), axis=1) < self.config.blacklist_radius_m
+        d = np.linalg.norm(goals[:, None, :] - np.array(places)[None], axis=2)
+        return np.min(d, axis=1) < self.config.blacklist_radius_m
 
     @property
     def blacklist(self) -> list[tuple[float, float, str]]:

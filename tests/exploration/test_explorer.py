@@ -319,3 +319,46 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
     assert reasons == ["goal in a walker's way", None, "goal in a walker's way"], reasons
     assert result.goals_reached == 1 and result.goals_failed == 0
     assert not explorer._walkway_goal(costmap, np.array([1.0, 0.5]))  # beside the way
+
+
+def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
+    """A robot walled in on the map for a moment (a person's trail around it) cannot search paths: that
+    says nothing about the frontiers, so none is banned as unreachable and the explorer waits, mapping."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigatorConfig
+    from anywherevla.robots.interface import Pose2D
+    from tests.motion import snapshot, walled_room
+
+    far = FrontierCandidate(np.array([3.0, 1.0]), 0.0, 100, np.array([3.5, 1.0]), 40, 3.0)
+
+    def select(snapshot_, robot_xy, center, config, path_check, is_banned):
+        reachable = path_check(np.array([far.xy]))[0]
+        return FrontierSelection(far if reachable else None, [far], rejected_unreachable=[] if reachable else [far])
+
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", select)
+    field_ok = {"ok": False}
+    nowhere = lambda xy: np.zeros(len(xy), bool)  # noqa: E731
+    unreachable_field = SimpleNamespace(ok=False, reason="start in collision", reachable=nowhere)
+    reachable_field = SimpleNamespace(ok=True, reason="ok", reachable=nowhere)
+    navigator = SimpleNamespace(
+        config=NavigatorConfig(),
+        tracker=SimpleNamespace(without_trails=lambda snap: snap),
+        walkways=lambda costmap: None,
+        planner=SimpleNamespace(distance_field=lambda cm, xy: (unreachable_field, reachable_field)[field_ok["ok"]]),
+    )
+    grid = snapshot(walled_room(4.0, 2.0))
+    mapper = SimpleNamespace(pose=Pose2D(1.0, 1.0, 0.0), snapshot=lambda: grid)
+    explorer = Explorer(SimpleNamespace(), mapper, navigator, ExplorerConfig())
+
+    def snap(field_, goal_xy, walkway=None):
+        return goal_xy if field_.ok and field_.reachable(goal_xy[None])[0] else None
+
+    explorer._snap = snap
+    explorer._select(np.zeros(2), FrontierConfig())
+    assert explorer.search_failed and explorer.blacklist == []
+    field_ok["ok"] = True  # a search from the robot that does not reach it: that frontier is unreachable
+    explorer._select(np.zeros(2), FrontierConfig())
+    assert not explorer.search_failed and [b[2] for b in explorer.blacklist] == ["no path"]

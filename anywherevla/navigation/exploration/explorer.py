@@ -78,6 +78,9 @@ class ExplorerConfig:
     # Completeness fallback when Algorithm 2 finds nothing: smaller clusters and gains are accepted
     fallback_min_cluster_cells: int = 4
     fallback_min_gain_cells: int = 15
+    # No path search can start from the robot's cell (it is in the lethal zone with no way out on the map
+    # as it is): stand mapping for a second and select again, this many times, before judging frontiers
+    search_failure_waits: int = 10
 
 
 @dataclass
@@ -114,6 +117,7 @@ class Explorer:
         self.last_selection: FrontierSelection | None = None
         self._snapped: dict[tuple, np.ndarray] = {}  # frontier goal -> the reachable point driven to
         self._walkway_goals: list[np.ndarray] = []  # goals given up once for lying in a walker's way
+        self.search_failed = False  # the last selection could not search paths from the robot's cell
 
     # ----- public -----------------------------------------------------------------------------------
     def explore(
@@ -157,6 +161,7 @@ class Explorer:
         # goals given up for another at a re-evaluation: the snapped point moves a little with the map
         # from one selection to the next, so the same goal is any one within the blacklist radius
         given_up: list[np.ndarray] = []
+        waits = 0  # selections in a row that could not search from the robot's cell
         while elapsed() < timeout:
             target = found()
             if target is not None:
@@ -172,6 +177,11 @@ class Explorer:
                 goal = selection.goal
                 if goal is not None:
                     logger.info("exploration: only small frontiers remain; going to one")
+            if goal is None and self.search_failed and waits < c.search_failure_waits:
+                waits += 1  # the robot's cell is lethal for now (a person beside it): map a second, again
+                self._stand(1.0)
+                continue
+            waits = 0
             if goal is None:
                 transient = [b for b in self._blacklist if b[1] in TRANSIENT_FAILURES]
                 if selection.candidates and not transient:
@@ -249,7 +259,10 @@ class Explorer:
     def _select(self, center, frontier: FrontierConfig) -> FrontierSelection:
         snapshot = self.mapper.snapshot()
         pose = self.mapper.pose
-        costmap = Costmap.from_snapshot(snapshot, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
+        # planned on as the navigator plans: without the cells a person has just walked through (else a
+        # robot a person has just passed is walled in, and every frontier looks unreachable)
+        passable = self.navigator.tracker.without_trails(snapshot)
+        costmap = Costmap.from_snapshot(passable, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
         field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
         walkway = self.navigator.walkways(costmap)
 
@@ -262,8 +275,12 @@ class Explorer:
 
         self._snapped = {}
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, path_check, self._is_banned)
-        for unreachable in selection.rejected_unreachable:
-            self._ban(unreachable.xy, "no path")
+        self.search_failed = not field_.ok
+        if self.search_failed:  # no search could start from the robot's cell: nothing is known to be unreachable
+            logger.info("exploration: no path search from the robot's cell (%s); waiting", field_.reason)
+        else:
+            for unreachable in selection.rejected_unreachable:
+                self._ban(unreachable.xy, "no path")
         self.last_selection = selection
         return selection
 
@@ -347,6 +364,14 @@ class Explorer:
         )
         if any(np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m for c in selection.candidates):
             self._ban(goal_xy, "frontier persists after arrival")
+
+    def _stand(self, duration_s: float) -> None:
+        clock = self.robot.clock
+        end = clock.now() + duration_s
+        self.robot.stop_base()
+        while clock.now() < end:
+            clock.sleep(0.1)
+            self.mapper.step()
 
     def _turn_in_place(self, found) -> None:
         c = self.config

@@ -695,8 +695,9 @@ class NavigationRun:
     def _not_failed(self, costmap: Costmap) -> np.ndarray:
         """Cells farther than ``refuge_failed_radius_m`` from every refuge the robot stalled on the way to."""
         ok = np.ones(costmap.shape, dtype=bool)
+        centres = cell_centres(costmap) if self.failed_refuges else None
         for end in self.failed_refuges:
-            ok &= np.linalg.norm(cell_centres(costmap) - end, axis=-1) > self.config.refuge_failed_radius_m
+            ok &= np.linalg.norm(centres - end, axis=-1) > self.config.refuge_failed_radius_m
         return ok
 
     def _refuge_unsafe(self) -> bool:

@@ -362,3 +362,13 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
     field_ok["ok"] = True  # a search from the robot that does not reach it: that frontier is unreachable
     explorer._select(np.zeros(2), FrontierConfig())
     assert not explorer.search_failed and [b[2] for b in explorer.blacklist] == ["no path"]
+
+
+def test_a_bad_explorer_config_is_refused_with_the_field_named():
+    bad = (("goal_timeout_s", 0.0), ("goal_yield_allowance_s", -1.0), ("switch_ratio", float("nan")))
+    for field_name, value in bad:
+        with pytest.raises(ValueError, match=field_name):
+            ExplorerConfig(**{field_name: value})
+    with pytest.raises(ValueError, match="target_min_confidence"):
+        ExplorerConfig(target_min_confidence=1.5)
+    assert ExplorerConfig(goal_yield_allowance_s=0.0).goal_yield_allowance_s == 0.0  # no allowance is fine

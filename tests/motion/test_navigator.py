@@ -209,6 +209,8 @@ def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_i
 
 
 def test_config_and_recovery_registry():
+    with pytest.raises(ValueError, match="refuge_failed_radius_m"):
+        NavigatorConfig(refuge_failed_radius_m=-0.1)
     with pytest.raises(ValueError, match="recovery_behaviors"):
         NavigatorConfig(recovery_behaviors=("dance",))
     with pytest.raises(ValueError, match="control_period_s"):

@@ -82,6 +82,29 @@ class ExplorerConfig:
     # as it is): stand mapping for a second and select again, this many times, before judging frontiers
     search_failure_waits: int = 10
 
+    def __post_init__(self) -> None:
+        positive = ("reevaluate_period_s", "goal_timeout_s", "max_time_s", "turn_speed_radps", "switch_ratio")
+        for name in positive:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"ExplorerConfig.{name} must be a positive number, got {value!r}")
+        not_negative = (
+            "blacklist_radius_m",
+            "goal_yield_allowance_s",
+            "goal_snap_radius_m",
+            "retries_of_transient_failures",
+            "goal_collision_reselects",
+            "search_failure_waits",
+        )
+        for name in not_negative:
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"ExplorerConfig.{name} must be a number >= 0, got {value!r}")
+        if not 0.0 <= self.target_min_confidence <= 1.0:
+            raise ValueError(
+                f"ExplorerConfig.target_min_confidence must be in [0, 1], got {self.target_min_confidence!r}"
+            )
+
 
 @dataclass
 class ExplorationResult:

@@ -187,6 +187,10 @@ class NavigatorConfig:
             raise ValueError(
                 f"NavigatorConfig.timed_keep_out_passes must be >= 0 (0: no timing), got {self.timed_keep_out_passes!r}"
             )
+        if not (math.isfinite(self.refuge_failed_radius_m) and self.refuge_failed_radius_m >= 0):
+            raise ValueError(
+                f"NavigatorConfig.refuge_failed_radius_m must be metres >= 0, got {self.refuge_failed_radius_m!r}"
+            )
         if self.max_recoveries < 0:
             raise ValueError(f"NavigatorConfig.max_recoveries must be >= 0, got {self.max_recoveries!r}")
         self.recovery_behaviors = tuple(self.recovery_behaviors)

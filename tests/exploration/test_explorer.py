@@ -292,11 +292,9 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
     reasons = []
 
     class _Navigator:
-        def walkways(self, costmap_):
-            return lane
-
         def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
-            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, static_costmap=costmap, last_failure=None)
+            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, last_failure=None)
+            run.static_costmap, run.walkway = costmap, lane
             assert should_stop(run) is None  # driving: fine
             run.last_failure = MOVING_OBSTACLE  # waiting for the person
             reasons.append(should_stop(run))
@@ -318,7 +316,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
     # the first goal ends; the same place again is waited for (reached); a new place in the way ends again
     assert reasons == ["goal in a walker's way", None, "goal in a walker's way"], reasons
     assert result.goals_reached == 1 and result.goals_failed == 0
-    assert not explorer._walkway_goal(costmap, np.array([1.0, 0.5]))  # beside the way
+    assert not explorer._walkway_goal(costmap, lane, np.array([1.0, 0.5]))  # beside the way
 
 
 def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):

@@ -232,7 +232,7 @@ class Explorer:
                     return "target found"
                 if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > c.goal_timeout_s:
                     return "no progress"
-                if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, goal_xy):
+                if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, run.walkway, goal_xy):
                     return GOAL_IN_WALKWAY
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
@@ -341,12 +341,12 @@ class Explorer:
         k = int(np.argmin(d))
         return xy[k] if d[k] <= self.config.goal_snap_radius_m else None
 
-    def _walkway_goal(self, costmap: Costmap | None, xy: np.ndarray) -> bool:
+    def _walkway_goal(self, costmap: Costmap | None, walkway: np.ndarray | None, xy: np.ndarray) -> bool:
         """Whether the goal lies in a tracked walker's way, the first time at this place (within the
         blacklist radius); it is remembered, so that a goal selected there again is waited for."""
         if costmap is None or self._is_near(self._walkway_goals, xy)[0]:
             return False
-        if not _covers(self.navigator.walkways(costmap), costmap, xy):
+        if not _covers(walkway, costmap, xy):
             return False
         self._walkway_goals.append(np.asarray(xy, dtype=np.float64))
         return True

@@ -396,13 +396,17 @@ class Navigator:
     def walkways(self, costmap: Costmap) -> np.ndarray | None:
         """The cells of ``costmap`` in a tracked moving obstacle's way: its keep-out disc's sweep along its
         line, walking on (and back from the wall it walks at, with ``turns_at_walls``); None when no
-        obstacle is tracked. A goal there is one the robot cannot stand at for long."""
+        obstacle is tracked. A goal there is one the robot cannot stand at for long. (A navigation run has
+        the same for its static costmap as :attr:`NavigationRun.walkway`.)"""
         keep_outs = self.tracker.keep_outs(self.robot.clock.now()) if self.config.moving_obstacles.enabled else []
         if not keep_outs:
             return None
-        if self.config.turns_at_walls:
-            keep_outs = with_turns(keep_outs, costmap)
-        return np.isfinite(keep_out_deadlines(keep_outs, costmap))
+        return np.isfinite(keep_out_deadlines(self.turning(keep_outs, costmap), costmap))
+
+    def turning(self, keep_outs: list[KeepOut], costmap: Costmap) -> list[KeepOut]:
+        """The keep-outs as the navigator judges them: walkers turn at the first wall on their line, with
+        ``turns_at_walls``."""
+        return with_turns(keep_outs, costmap) if self.config.turns_at_walls else keep_outs
 
     def _read_pose(self) -> Pose2D:
         pose = self.pose_source.update() if self.pose_source is not None else self.mapper.pose
@@ -469,7 +473,7 @@ class NavigationRun:
     def sense(self) -> None:
         """Map the latest scan, read the pose, track moving obstacles and rebuild the costmap (their
         keep-outs lethal in ``costmap``, not in ``static_costmap``)."""
-        navigator, c = self.navigator, self.config
+        navigator = self.navigator
         navigator.mapper.step()
         pose = navigator._read_pose()
         if self.pose is not None:
@@ -478,10 +482,16 @@ class NavigationRun:
         snapshot = navigator.mapper.snapshot()
         keep_outs = navigator.track_moving_obstacles(snapshot)
         self.static_costmap = navigator.build_costmap(pose, navigator.tracker.without_trails(snapshot))
-        self.keep_outs = with_turns(keep_outs, self.static_costmap) if c.turns_at_walls else keep_outs
+        self.keep_outs = navigator.turning(keep_outs, self.static_costmap)
         self.deadlines = keep_out_deadlines(self.keep_outs, self.static_costmap) if self.keep_outs else None
         self.costmap = self.static_costmap.with_keep_out(self._timed_keep_out())
         navigator.last_costmap = self.costmap
+
+    @property
+    def walkway(self) -> np.ndarray | None:
+        """The static costmap's cells in a tracked moving obstacle's way (:meth:`Navigator.walkways`), from
+        this cycle's deadlines; None when no obstacle is tracked."""
+        return None if self.deadlines is None else np.isfinite(self.deadlines)
 
     def tick(self) -> None:
         """Wait for the next control cycle, then sense."""

@@ -42,6 +42,7 @@ from typing import Protocol
 
 import numpy as np
 
+from anywherevla.navigation.mapping.grids import GridSnapshot
 from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
 from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
 from anywherevla.navigation.motion.moving_obstacles import (
@@ -418,7 +419,8 @@ class Navigator:
 class NavigationRun:
     """The state of one ``navigate_to`` call, and what a recovery behaviour may use.
 
-    Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
+    Read: ``pose`` (map frame), ``costmap``, ``snapshot`` (the grids; all three refreshed every cycle),
+    ``config`` (the navigator's),
     ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far), ``yielded_s`` (the time spent so far stepping
     out of a walking obstacle's way or waiting for it to pass). Act: ``drive(v, w)`` commands the base for
     one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
@@ -447,6 +449,7 @@ class NavigationRun:
         self.travelled_m = 0.0
         self.pose: Pose2D | None = None
         self.costmap: Costmap | None = None
+        self.snapshot: GridSnapshot | None = None
         self.path: np.ndarray | None = None
         self.last_failure: str | None = None
         self.last_plan_s = -math.inf
@@ -479,7 +482,7 @@ class NavigationRun:
         if self.pose is not None:
             self.travelled_m += math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
         self.pose = pose
-        snapshot = navigator.mapper.snapshot()
+        self.snapshot = snapshot = navigator.mapper.snapshot()
         keep_outs = navigator.track_moving_obstacles(snapshot)
         self.static_costmap = navigator.build_costmap(pose, navigator.tracker.without_trails(snapshot))
         self.keep_outs = navigator.turning(keep_outs, self.static_costmap)

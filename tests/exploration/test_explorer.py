@@ -383,7 +383,6 @@ def test_a_goal_whose_view_the_camera_saw_on_the_way_is_left_at_once(monkeypatch
     (not at the next T_u), and the goal left is neither failed nor banned."""
     from types import SimpleNamespace
 
-    import anywherevla.navigation.exploration.explorer as explorer_module
     from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
     from anywherevla.navigation.motion.navigator import NavigationResult
     from anywherevla.robots.interface import Pose2D
@@ -404,9 +403,11 @@ def test_a_goal_whose_view_the_camera_saw_on_the_way_is_left_at_once(monkeypatch
     robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
     mapper = SimpleNamespace(pose=Pose2D(1.0, 2.0, 0.0), step=lambda: None, snapshot=lambda: grid)
     explorer = Explorer(robot, mapper, _Navigator(), ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9))
-    monkeypatch.setattr(
-        explorer, "_select", lambda center, frontier: FrontierSelection(None if verdicts else goal, [goal][len(verdicts) :])
-    )
+
+    def select(center, frontier):  # the goal, then nothing left
+        return FrontierSelection(None, []) if verdicts else FrontierSelection(goal, [goal])
+
+    monkeypatch.setattr(explorer, "_select", select)
     result = explorer.explore(target_class=None)
     assert verdicts == [None, "view seen"], verdicts
     assert result.reason == "explored" and result.goals_failed == 0 and result.blacklisted == []

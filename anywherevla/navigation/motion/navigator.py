@@ -346,7 +346,10 @@ class Navigator:
         planning or recovery gives up. The base is always stopped on return.
 
         should_stop(run) is called every control cycle; a returned string ends the run with that reason
-        (the explorer uses it to stop when the target is found or a better frontier appears).
+        (the explorer uses it to stop when the target is found or a better frontier appears). It is not
+        called while the robot steps out of a moving obstacle's way: a run ended there would leave the
+        robot standing in the way, and the next run would choose its refuge afresh (perhaps across the
+        obstacle's line).
         """
         goal_xy, goal_yaw = _parse_goal(goal)
         timeout = self.config.timeout_s if timeout_s is None else float(timeout_s)
@@ -556,7 +559,7 @@ class NavigationRun:
         while True:
             if self.timed_out():
                 return TIMEOUT
-            if self.should_stop is not None:
+            if self.should_stop is not None and self.refuge_path is None:
                 reason = self.should_stop(self)
                 if reason:
                     return reason

@@ -161,7 +161,7 @@ def test_a_frontier_is_gone_only_when_none_is_left_near_the_goal(monkeypatch):
     run = SimpleNamespace(pose=Pose2D(0.0, 2.0, 0.0))
     config = FrontierConfig()
 
-    selections.append(FrontierSelection(neighbour, [neighbour], valid=[neighbour]))  # the goal's chunk not among them
+    selections.append(FrontierSelection(neighbour, [neighbour]))  # the goal's chunk not among them
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
     selections.append(FrontierSelection(None, []))  # nothing valid from here at all
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
@@ -172,7 +172,7 @@ def test_a_frontier_is_gone_only_when_none_is_left_near_the_goal(monkeypatch):
     grid.camera_seen[:, : int(3.5 / 0.08)] = True
     grid.camera_seen[:, int(3.5 / 0.08) :] = False
     near = FrontierCandidate(np.array([0.5, 0.5]), 0.0, 100, np.array([0.5, 0.2]), 40, 1.5)
-    selections.append(FrontierSelection(near, [near], valid=[near]))
+    selections.append(FrontierSelection(near, [near]))
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) == "better frontier"
 
 

@@ -139,41 +139,28 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)
 
 
-def test_a_frontier_is_gone_only_when_none_is_left_near_the_goal(monkeypatch):
-    """Run again from where the robot is now, Algorithm 2 cuts the frontier into other chunks, pulls the goal
-    point elsewhere and may let a neighbour win the suppression: none of that makes the goal's frontier
-    gone. It is gone when no frontier cell is left within R_g of the goal's own position."""
+def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
+    """The goal's own candidate may lose the suppression to a neighbour once the robot has moved (and its
+    goal point moves with the robot): the frontier is gone only when no valid chunk is near the goal's."""
     from types import SimpleNamespace
 
     import anywherevla.navigation.exploration.explorer as explorer_module
     from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
-    from anywherevla.navigation.mapping.grids import UNKNOWN
     from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
 
-    grid = snapshot(walled_room(8.0, 4.0))
-    grid.camera_seen[:, : int(3.5 / 0.08)] = True  # seen west of x = 3.5 m: a frontier along x = 3.5 m
-    goal = FrontierCandidate(np.array([3.0, 2.0]), 0.0, 100, np.array([3.5, 2.0]), 40, 3.0)
-    neighbour = FrontierCandidate(np.array([3.0, 3.0]), 0.0, 150, np.array([3.5, 3.0]), 60, 3.2)  # wins the NMS
-    selections = []
-    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: selections[-1])
-    explorer = Explorer(SimpleNamespace(), SimpleNamespace(snapshot=lambda: grid), None, ExplorerConfig())
-    run = SimpleNamespace(pose=Pose2D(0.0, 2.0, 0.0))
-    config = FrontierConfig()
+    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    neighbour = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 150, np.array([3.5, 1.3]), 60, 3.2)  # wins the NMS
+    same_chunk = FrontierCandidate(np.array([3.1, 0.6]), 0.0, 90, np.array([3.5, 0.1]), 38, 3.1)  # its goal moved
+    seen = {}
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: seen["selection"])
+    mapper = SimpleNamespace(snapshot=lambda: None)
+    explorer = Explorer(SimpleNamespace(), mapper, None, ExplorerConfig())
+    run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
 
-    selections.append(FrontierSelection(neighbour, [neighbour]))  # the goal's chunk not among them
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
-    selections.append(FrontierSelection(None, []))  # nothing valid from here at all
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
-    assert grid.coverage_state()[25, int(3.6 / 0.08)] == UNKNOWN
-    grid.camera_seen[:, : int(4.6 / 0.08)] = True  # the frontier moved on, 1.6 m east of the goal: beyond R_g
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) == "frontier gone"
-    # a clearly nearer frontier elsewhere replaces a goal whose frontier is still there
-    grid.camera_seen[:, : int(3.5 / 0.08)] = True
-    grid.camera_seen[:, int(3.5 / 0.08) :] = False
-    near = FrontierCandidate(np.array([0.5, 0.5]), 0.0, 100, np.array([0.5, 0.2]), 40, 1.5)
-    selections.append(FrontierSelection(near, [near]))
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) == "better frontier"
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour, same_chunk])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"
 
 
 def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
@@ -193,9 +180,7 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
             for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
-                run = SimpleNamespace(
-                    t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded, last_failure=None, snapshot=None
-                )
+                run = SimpleNamespace(t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded, last_failure=None)
                 verdicts[(elapsed, yielded)] = should_stop(run)
             return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
 
@@ -308,7 +293,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
 
     class _Navigator:
         def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
-            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, last_failure=None, snapshot=None)
+            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, last_failure=None)
             run.static_costmap, run.walkway = costmap, lane
             assert should_stop(run) is None  # driving: fine
             run.last_failure = MOVING_OBSTACLE  # waiting for the person
@@ -375,51 +360,6 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
     field_ok["ok"] = True  # a search from the robot that does not reach it: that frontier is unreachable
     explorer._select(np.zeros(2), FrontierConfig())
     assert not explorer.search_failed and [b[2] for b in explorer.blacklist] == ["no path"]
-
-
-def test_a_goal_whose_view_the_camera_saw_on_the_way_is_left_at_once(monkeypatch):
-    """The robot drives to look at a frontier and sees it on the way: once fewer unknown cells than
-    Algorithm 2's gain threshold are left in the goal's wedge, the next goal is selected in that same cycle
-    (not at the next T_u), and the goal left is neither failed nor banned."""
-    from types import SimpleNamespace
-
-    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
-    from anywherevla.navigation.motion.navigator import NavigationResult
-    from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
-
-    grid = snapshot(walled_room(6.0, 4.0))  # nothing seen by the camera yet: all unknown on the coverage grid
-    goal = FrontierCandidate(np.array([3.0, 2.0]), 0.0, 300, np.array([3.5, 2.0]), 40, 3.0)  # looks along +x
-    verdicts = []
-
-    class _Navigator:
-        def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
-            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=0.0, last_failure=None, snapshot=grid)
-            verdicts.append(should_stop(run))  # the wedge is all unknown: drive on
-            grid.camera_seen[:, int(2.6 / 0.08) :] = True  # the camera has seen everything east of x = 2.6 m
-            verdicts.append(should_stop(run))
-            return NavigationResult(False, verdicts[-1], 0.0, 1.0, 0, 0)
-
-    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
-    mapper = SimpleNamespace(pose=Pose2D(1.0, 2.0, 0.0), step=lambda: None, snapshot=lambda: grid)
-    explorer = Explorer(robot, mapper, _Navigator(), ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9))
-
-    def select(center, frontier):  # the goal, then nothing left
-        return FrontierSelection(None, []) if verdicts else FrontierSelection(goal, [goal])
-
-    monkeypatch.setattr(explorer, "_select", select)
-    result = explorer.explore(target_class=None)
-    assert verdicts == [None, "view seen"], verdicts
-    assert result.reason == "explored" and result.goals_failed == 0 and result.blacklisted == []
-    # the threshold is Algorithm 2's: with 0.6 m left unseen ahead of the goal (39 cells) the view is seen,
-    # with 0.8 m (63 cells) it is still worth the drive
-    grid.camera_seen[:] = False
-    grid.camera_seen[:, int(3.6 / 0.08) :] = True
-    assert explorer._view_seen(grid, goal, FrontierConfig())
-    assert not explorer._view_seen(grid, goal, FrontierConfig(min_gain_cells=30))
-    grid.camera_seen[:] = False
-    grid.camera_seen[:, int(3.8 / 0.08) :] = True
-    assert not explorer._view_seen(grid, goal, FrontierConfig())
 
 
 def test_a_bad_explorer_config_is_refused_with_the_field_named():

@@ -380,18 +380,9 @@ def test_steps_aside_for_a_person_walking_down_the_corridor_at_it(tmp_path):
     world.write_text(CORRIDOR_WORLD)
     robot, watch, navigator = _sim_navigator(world)
     sim = robot.simulation
-    asked_while_evading = []  # the caller's stop test is not asked while the robot steps aside
-
-    def should_stop(run):
-        asked_while_evading.append(run.refuge_path is not None)
-        return None
-
     try:
-        result = navigator.navigate_to(
-            _in_odometry(sim, 6.0, -2.0, -math.pi / 2), timeout_s=90, should_stop=should_stop
-        )
+        result = navigator.navigate_to(_in_odometry(sim, 6.0, -2.0, -math.pi / 2), timeout_s=90)
         truth = sim.true_pose()
-        assert asked_while_evading and not any(asked_while_evading)
         assert watch.contacts == set(), (watch.contacts, result)
         assert sim.collision_steps == 0
         assert result.evasions >= 1, result  # it did have to step aside

@@ -6,7 +6,7 @@
     chunk centroid -> world, pulled back by the standoff d_s          candidate positions
     drop candidates farther than R_e from the exploration centre      radius
     best of 15 yaws: most unknown cells in the camera wedge (alpha, R_g); drop gain < 50
-    non-maximum suppression within d_min; nearest first, at most 15
+    non-maximum suppression within d_min, keep at most 15, nearest first
     the first candidate with a feasible path is the goal
 
 ``select_frontier_goal`` reads like that list; each step is its own function below.
@@ -73,13 +73,18 @@ class FrontierCandidate:
 
 @dataclass
 class FrontierSelection:
-    """What one run of Algorithm 2 found: the goal (or None) and every candidate, for logs and pictures."""
+    """What one run of Algorithm 2 found: the goal (or None) and every candidate, for logs and pictures.
+
+    ``valid``: every chunk's candidate that passed the radius, gain and blacklist filters, before the
+    non-maximum suppression and the ``max_candidates`` cut (which of two neighbours survives those depends
+    on where the robot stands: to ask whether a frontier is still there, look here)."""
 
     goal: FrontierCandidate | None
     candidates: list[FrontierCandidate] = field(default_factory=list)
     frontier_cells: int = 0
     clusters: int = 0
     rejected_unreachable: list[FrontierCandidate] = field(default_factory=list)
+    valid: list[FrontierCandidate] = field(default_factory=list)
 
 
 # ----- Algorithm 2 --------------------------------------------------------------------------------------
@@ -110,10 +115,11 @@ def select_frontier_goal(
     if blacklisted is not None and candidates:
         banned = blacklisted(np.array([c.xy for c in candidates]))
         candidates = [c for c, b in zip(candidates, banned, strict=True) if not b]
-    candidates = non_maximum_suppression(candidates, config.nms_distance_m)
-    candidates = sorted(candidates, key=lambda c: c.distance_m)[: config.max_candidates]  # nearest first
+    valid = candidates
+    candidates = non_maximum_suppression(candidates, config.nms_distance_m)[: config.max_candidates]
+    candidates = sorted(candidates, key=lambda c: c.distance_m)  # nearest first
     goal, unreachable = first_feasible(candidates, path_check)
-    return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable)
+    return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable, valid)
 
 
 def frontier_mask(state: np.ndarray, config: FrontierConfig | None = None) -> np.ndarray:
@@ -201,20 +207,6 @@ def best_viewing_yaw(
     """For each candidate, the yaw (of ``yaw_samples``) whose camera wedge holds the most unknown cells."""
     if not candidates:
         return []
-    yaws = np.arange(config.yaw_samples) * (2 * math.pi / config.yaw_samples)
-    gains = wedge_gains(np.array([c.xy for c in candidates]), yaws, state, grid, config)  # (K, yaws)
-    best = np.argmax(gains, axis=1)
-    return [
-        FrontierCandidate(c.xy, float(yaws[b]), int(gains[k, b]), c.frontier_xy, c.size_cells, c.distance_m)
-        for k, (c, b) in enumerate(zip(candidates, best, strict=True))
-    ]
-
-
-def wedge_gains(
-    xy: np.ndarray, yaws: np.ndarray, state: np.ndarray, grid: GridSnapshot, config: FrontierConfig
-) -> np.ndarray:
-    """(K, Y) unknown cells within R_g inside the camera wedge (half-angle alpha) at each of the K
-    positions ``xy`` (K, 2) looking along each of the Y ``yaws`` (rad); beyond the arrays is unknown."""
     res = grid.resolution_m
     r = int(math.ceil(config.gain_radius_m / res))
     dr, dc = np.mgrid[-r : r + 1, -r : r + 1]
@@ -223,17 +215,23 @@ def wedge_gains(
     inside = (dist <= config.gain_radius_m) & (dist > 0)
     dr, dc, offsets_xy = dr.ravel()[inside], dc.ravel()[inside], offsets_xy[inside]
     angle = np.arctan2(offsets_xy[:, 1], offsets_xy[:, 0])
-    diff = np.abs((angle[:, None] - np.asarray(yaws)[None, :] + math.pi) % (2 * math.pi) - math.pi)
+    yaws = np.arange(config.yaw_samples) * (2 * math.pi / config.yaw_samples)
+    diff = np.abs((angle[:, None] - yaws[None, :] + math.pi) % (2 * math.pi) - math.pi)
     in_wedge = (diff <= math.radians(config.camera_half_angle_deg)).astype(np.float32)  # (offsets, yaws)
 
-    centers = grid.world_to_cell(np.asarray(xy, dtype=np.float64).reshape(-1, 2))  # (K, 2)
+    centers = grid.world_to_cell(np.array([c.xy for c in candidates]))  # (K, 2)
     rows = centers[:, 0, None] + dr[None, :]
     cols = centers[:, 1, None] + dc[None, :]
     h, w = state.shape
     valid = (rows >= 0) & (rows < h) & (cols >= 0) & (cols < w)
-    unknown = np.ones(rows.shape, dtype=np.float32)
+    unknown = np.ones(rows.shape, dtype=np.float32)  # beyond the arrays is unknown too
     unknown[valid] = (state[rows[valid], cols[valid]] == UNKNOWN).astype(np.float32)
-    return unknown @ in_wedge
+    gains = unknown @ in_wedge  # (K, yaws)
+    best = np.argmax(gains, axis=1)
+    return [
+        FrontierCandidate(c.xy, float(yaws[b]), int(gains[k, b]), c.frontier_xy, c.size_cells, c.distance_m)
+        for k, (c, b) in enumerate(zip(candidates, best, strict=True))
+    ]
 
 
 def non_maximum_suppression(candidates: list[FrontierCandidate], min_distance_m: float) -> list[FrontierCandidate]:

@@ -42,7 +42,6 @@ from typing import Protocol
 
 import numpy as np
 
-from anywherevla.navigation.mapping.grids import GridSnapshot
 from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
 from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
 from anywherevla.navigation.motion.moving_obstacles import (
@@ -346,10 +345,7 @@ class Navigator:
         planning or recovery gives up. The base is always stopped on return.
 
         should_stop(run) is called every control cycle; a returned string ends the run with that reason
-        (the explorer uses it to stop when the target is found or a better frontier appears). It is not
-        called while the robot steps out of a moving obstacle's way: a run ended there would leave the
-        robot standing in the way, and the next run would choose its refuge afresh (perhaps across the
-        obstacle's line).
+        (the explorer uses it to stop when the target is found or a better frontier appears).
         """
         goal_xy, goal_yaw = _parse_goal(goal)
         timeout = self.config.timeout_s if timeout_s is None else float(timeout_s)
@@ -422,8 +418,7 @@ class Navigator:
 class NavigationRun:
     """The state of one ``navigate_to`` call, and what a recovery behaviour may use.
 
-    Read: ``pose`` (map frame), ``costmap``, ``snapshot`` (the grids; all three refreshed every cycle),
-    ``config`` (the navigator's),
+    Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
     ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far), ``yielded_s`` (the time spent so far stepping
     out of a walking obstacle's way or waiting for it to pass). Act: ``drive(v, w)`` commands the base for
     one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
@@ -452,7 +447,6 @@ class NavigationRun:
         self.travelled_m = 0.0
         self.pose: Pose2D | None = None
         self.costmap: Costmap | None = None
-        self.snapshot: GridSnapshot | None = None
         self.path: np.ndarray | None = None
         self.last_failure: str | None = None
         self.last_plan_s = -math.inf
@@ -485,7 +479,7 @@ class NavigationRun:
         if self.pose is not None:
             self.travelled_m += math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
         self.pose = pose
-        self.snapshot = snapshot = navigator.mapper.snapshot()
+        snapshot = navigator.mapper.snapshot()
         keep_outs = navigator.track_moving_obstacles(snapshot)
         self.static_costmap = navigator.build_costmap(pose, navigator.tracker.without_trails(snapshot))
         self.keep_outs = navigator.turning(keep_outs, self.static_costmap)
@@ -559,7 +553,7 @@ class NavigationRun:
         while True:
             if self.timed_out():
                 return TIMEOUT
-            if self.should_stop is not None and self.refuge_path is None:
+            if self.should_stop is not None:
                 reason = self.should_stop(self)
                 if reason:
                     return reason

@@ -70,6 +70,7 @@ class HermesBotSimulation:
         self._person_mocap = [
             m.body_mocapid[name(m, mujoco.mjtObj.mjOBJ_BODY, f"person_{k}")] for k in range(len(self.world.people))
         ]
+        self._ways = [_PingPong(person.waypoints) for person in self.world.people]
         # geom id -> instance label for the segmentation images (0 = not an object)
         names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "" for g in range(m.ngeom)]
         robot_bodies = {name(m, mujoco.mjtObj.mjOBJ_BODY, "base")}
@@ -255,16 +256,16 @@ class HermesBotSimulation:
         """Each person walks on unless the robot's base is within its stop distance of the way ahead."""
         dt = self.model.opt.timestep
         base = np.array([self.data.qpos[self._qpos_base[0]], self.data.qpos[self._qpos_base[1]]])
-        for k, (person, mocap) in enumerate(zip(self.world.people, self._person_mocap, strict=True)):
+        for k, (person, mocap, way) in enumerate(zip(self.world.people, self._person_mocap, self._ways, strict=True)):
             walked = self._walked[k]
             reach = PERSON_RADIUS_M + ROBOT_RADIUS_M
             near = np.hypot(*(self.data.mocap_pos[mocap][:2] - base)) < person.stop_distance_m + reach
             if person.stop_distance_m > 0 and near:  # the way ahead is no farther than the stop distance
-                ahead = (_ping_pong(person.waypoints, walked + f * person.stop_distance_m) for f in (0.5, 1.0))
+                ahead = (way(walked + f * person.stop_distance_m) for f in (0.5, 1.0))
                 if min(np.hypot(*(a[:2] - base)) for a in ahead) < reach:
                     continue  # the robot is in the way: stand
             self._walked[k] = walked + person.speed_mps * dt
-            self.data.mocap_pos[mocap] = _ping_pong(person.waypoints, self._walked[k])
+            self.data.mocap_pos[mocap] = way(self._walked[k])
 
     # ----- sensors --------------------------------------------------------------------------------
     def lidar_to_base(self) -> np.ndarray:
@@ -322,17 +323,24 @@ class HermesBotSimulation:
             self._renderer = None
 
 
-def _ping_pong(waypoints, walked_m: float) -> np.ndarray:
-    """Position of a person who has walked ``walked_m`` along the waypoints, back and forth."""
-    pts = np.asarray(waypoints, dtype=float)
-    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-    total = seg.sum()
-    if total <= 0:
-        return np.array([*pts[0], 0.0])
-    s = walked_m % (2 * total)
-    s = s if s <= total else 2 * total - s
-    k = int(np.searchsorted(np.cumsum(seg), s, side="right"))
-    k = min(k, len(seg) - 1)
-    s0 = np.concatenate([[0.0], np.cumsum(seg)])[k]
-    xy = pts[k] + (pts[k + 1] - pts[k]) * ((s - s0) / seg[k] if seg[k] > 0 else 0.0)
-    return np.array([xy[0], xy[1], 0.0])
+class _PingPong:
+    """A person's way: the position after walking some metres along the waypoints, back and forth (the
+    segment lengths are computed once; people move at every physics step)."""
+
+    def __init__(self, waypoints):
+        self.points = np.asarray(waypoints, dtype=float)
+        self.segments = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
+        self.ends = np.cumsum(self.segments)
+        self.starts = np.concatenate([[0.0], self.ends])
+        self.total = float(self.segments.sum())
+
+    def __call__(self, walked_m: float) -> np.ndarray:
+        pts = self.points
+        if self.total <= 0:
+            return np.array([*pts[0], 0.0])
+        s = walked_m % (2 * self.total)
+        s = s if s <= self.total else 2 * self.total - s
+        k = min(int(np.searchsorted(self.ends, s, side="right")), len(self.segments) - 1)
+        seg = self.segments[k]
+        xy = pts[k] + (pts[k + 1] - pts[k]) * ((s - self.starts[k]) / seg if seg > 0 else 0.0)
+        return np.array([xy[0], xy[1], 0.0])

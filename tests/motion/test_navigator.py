@@ -177,10 +177,10 @@ def test_timeout_and_a_goal_that_becomes_lethal():
     assert result.time_s < 2.0 + NavigatorConfig().planning_patience_s + 1.5
 
 
-def _run_with_a_walker(config: NavigatorConfig, keep_out: KeepOut) -> NavigationRun:
-    """One sensed cycle of a navigation in a 12 m x 3 m room, robot at (6, 0.6) facing +y, with the tracker
-    replaced by one walker's keep-out."""
-    robot = _KinematicRobot(pose=(6.0, 0.6, math.pi / 2))
+def _run_with_a_walker(config: NavigatorConfig, keep_out: KeepOut, pose=(6.0, 0.6, math.pi / 2)) -> NavigationRun:
+    """One sensed cycle of a navigation in a 12 m x 3 m room, robot at ``pose`` (default (6, 0.6) facing +y),
+    with the tracker replaced by one walker's keep-out."""
+    robot = _KinematicRobot(pose=pose)
     navigator = Navigator(robot, _FixedMapper(robot, walled_room(12.0, 3.0)), config=config)
     navigator.track_moving_obstacles = lambda snapshot: [keep_out]
     run = NavigationRun(navigator, np.array([6.0, 2.6]), None, 30.0)
@@ -206,6 +206,22 @@ def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_i
     assert np.array_equal(
         untimed.costmap.keep_out, keep_out_mask([walker], untimed.static_costmap) & ~untimed.static_costmap.lethal
     )
+
+
+def test_back_off_does_not_back_into_a_person_standing_behind():
+    # the robot at (6, 1.0) faces the wall at y = 0, backing up leads away from it; a person stands behind
+    # the robot at (6, 1.6): the keep-out (radius 0.5) reaches y = 1.1, just short of the robot's centre
+    pose = (6.0, 1.0, -math.pi / 2)
+    behind = KeepOut(np.array([6.0, 1.6]), np.array([6.0, 1.6]), 0.5, 0.0, body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), behind, pose)
+    assert not run.costmap.is_lethal(np.array(pose[:2]))
+    RECOVERIES["back_off"](run)
+    assert run.pose.y < 1.05 and run.robot.cmd == (0.0, 0.0)
+    # the same with the person well away: the whole back-off is driven
+    away = KeepOut(np.array([2.0, 1.5]), np.array([2.0, 1.5]), 0.5, 0.0, body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), away, pose)
+    RECOVERIES["back_off"](run)
+    assert run.pose.y == pytest.approx(1.0 + NavigatorConfig().backoff_distance_m, abs=0.03)
 
 
 def test_config_and_recovery_registry():

@@ -255,25 +255,35 @@ def register_recovery(name: str) -> Callable[[Recovery], Recovery]:
 
 @register_recovery("back_off")
 def back_off(run: NavigationRun) -> None:
-    """Drive straight back ``backoff_distance_m`` unless that would go deeper into the lethal zone."""
+    """Drive straight back ``backoff_distance_m``, checking the rear every cycle: it stops (or does not
+    start) where that would go deeper into the lethal zone or into a moving obstacle's keep-out (a
+    person standing behind a robot that got stuck before them)."""
     c = run.config
     start = run.pose
-    heading = np.array([math.cos(start.yaw), math.sin(start.yaw)])
-    behind = np.array([start.x, start.y]) - heading[None, :] * np.linspace(0.05, c.backoff_distance_m + 0.1, 6)[:, None]
-    costmap = run.costmap
-    here_clearance = float(costmap.clearance_at([start.x, start.y]))
-    lethal = costmap.is_lethal(behind) & (costmap.clearance_at(behind) < here_clearance)
-    if lethal.any():
-        logger.debug("back_off skipped: the rear is blocked")
-        return
     limit = c.backoff_distance_m / max(c.backoff_speed_mps, 1e-3) * 2.0
     t0 = run.now()
     while run.now() - t0 < limit and not run.timed_out():
         pose = run.pose
-        if math.hypot(pose.x - start.x, pose.y - start.y) >= c.backoff_distance_m:
+        done = math.hypot(pose.x - start.x, pose.y - start.y)
+        if done >= c.backoff_distance_m:
+            break
+        if _rear_blocked(run.costmap, pose, c.backoff_distance_m - done + 0.1):
+            logger.debug("back_off stopped: the rear is blocked")
             break
         run.drive(-c.backoff_speed_mps, 0.0)
     run.drive_stop()
+
+
+def _rear_blocked(costmap: Costmap, pose: Pose2D, distance_m: float) -> bool:
+    """Whether backing straight up ``distance_m`` from ``pose`` enters a keep-out cell, or a lethal cell
+    nearer an obstacle than the robot is now (from inside the lethal zone, moving away is allowed)."""
+    heading = np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+    behind = np.array([pose.x, pose.y]) - heading[None, :] * np.linspace(0.05, max(distance_m, 0.05), 6)[:, None]
+    here_clearance = float(costmap.clearance_at([pose.x, pose.y]))
+    deeper = costmap.is_lethal(behind) & (costmap.clearance_at(behind) < here_clearance)
+    rc = costmap.world_to_cell(behind)
+    inside = costmap.contains_cell(rc)
+    return bool(deeper.any() or costmap.keep_out[rc[inside, 0], rc[inside, 1]].any())
 
 
 @register_recovery("spin")

@@ -173,6 +173,10 @@ class Costmap(GridGeometry):
         """True where the robot's centre may not be."""
         return self._lookup(self.lethal, xy, self.config.unknown_is_lethal)
 
+    def in_keep_out(self, xy) -> np.ndarray:
+        """True where a point lies in a cell ``with_keep_out`` added to the lethal zone (outside: False)."""
+        return self._lookup(self.keep_out, xy, False)
+
     def obstacle_distance_at(self, xy) -> np.ndarray:
         """Distance to the nearest occupied cell (metres); outside: that of the nearest edge cell."""
         rc = self.world_to_cell(xy)

@@ -281,9 +281,7 @@ def _rear_blocked(costmap: Costmap, pose: Pose2D, distance_m: float) -> bool:
     behind = np.array([pose.x, pose.y]) - heading[None, :] * np.linspace(0.05, max(distance_m, 0.05), 6)[:, None]
     here_clearance = float(costmap.clearance_at([pose.x, pose.y]))
     deeper = costmap.is_lethal(behind) & (costmap.clearance_at(behind) < here_clearance)
-    rc = costmap.world_to_cell(behind)
-    inside = costmap.contains_cell(rc)
-    return bool(deeper.any() or costmap.keep_out[rc[inside, 0], rc[inside, 1]].any())
+    return bool(deeper.any() or costmap.in_keep_out(behind).any())
 
 
 @register_recovery("spin")
@@ -643,9 +641,7 @@ class NavigationRun:
         # covered now (a standing person's disc, or one walking at it that close): no timing helps
         if not timed or np.any(reach_s <= 0.0) or self.path is None or self.last_failure is not None:
             return True
-        rc = self.costmap.world_to_cell(self._path_ahead(self.config.blocked_check_distance_m))
-        inside = self.costmap.contains_cell(rc)
-        return bool(self.costmap.keep_out[rc[inside, 0], rc[inside, 1]].any())
+        return bool(self.costmap.in_keep_out(self._path_ahead(self.config.blocked_check_distance_m)).any())
 
     def evade(self) -> None:
         """One control cycle out of a moving obstacle's way: follow the path to a refuge (:meth:`_refuge`:

@@ -148,6 +148,38 @@ def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
     assert np.isinf(keep_out.time_to_reach(free_stool + [1.0, 0.0]))
 
 
+def _table_top_points(sensor_xy, lo, hi, top_m=0.75, lidar_m=1.08):
+    """Where the rings below the horizon of a LiDAR ``lidar_m`` high hit a table top ``top_m`` high over the
+    rectangle lo..hi: each ring an arc at the range where it comes down to the top's height."""
+    out = []
+    for elevation in np.radians(np.arange(-15.0, 0.0, 2.0)):
+        reach = (lidar_m - top_m) / math.tan(-elevation)
+        for a in np.radians(np.arange(0.0, 360.0, 0.2)):
+            xy = np.asarray(sensor_xy) + reach * np.array([math.cos(a), math.sin(a)])
+            if np.all(xy >= lo) and np.all(xy <= hi):
+                out.append([*xy, top_m])
+    return np.array(out).reshape(-1, 3)
+
+
+def test_a_table_top_seen_from_a_lidar_above_it_is_not_a_walker():
+    """A LiDAR mounted above a table top draws an arc on it with each ring; as the robot drives up, the arcs
+    slide over cells the beams had crossed as free (above the table, from farther away) at the robot's
+    speed: flat, they are not taken for a body that moves."""
+    tracker = MovingObstacleTracker()
+    lo, hi = np.array([3.0, 1.6]), np.array([4.2, 2.4])
+    seen = 0
+    for seq in range(40):  # the robot drives toward the table at 0.3 m/s
+        robot = np.array([0.6 + 0.03 * seq, 2.0])
+        top = _table_top_points(robot, lo, hi)
+        seen += len(top)
+        points = np.concatenate([_wall_points(robot), top])
+        tracker.update(_scan(points, robot, seq), _pose_matrix(robot), _room_snapshot())
+    assert seen > 40 * 8  # the table top was hit in the scans
+    assert tracker.moving_tracks() == [] and tracker.keep_outs() == []
+    with pytest.raises(ValueError, match="min_cluster_height_m"):
+        MovingObstacleConfig(min_cluster_height_m=-0.1)
+
+
 def test_time_until_a_walking_obstacle_reaches_a_point():
     # at (2, 2) walking +x at 0.8 m/s; keep-out radius 0.5
     keep_out = KeepOut(np.array([2.0, 2.0]), np.array([8.0, 2.0]), 0.5, 0.8, np.array([2.0, 2.0]))

@@ -9,7 +9,10 @@ at 0.3 m/s at most walks into it unless the base steps aside in time. Each new s
    ``static_margin_cells`` of a mostly-occupied cell (a wall's face cells, hit from one side only and
    grazed by beams, are occupied less than half the time), and off the robot's own body;
 2. clusters: those points binned into ``cluster_cell_m`` cells, 8-connected with a one-cell gap
-   allowed; a cluster needs ``min_cluster_points`` points and may not be larger than a person;
+   allowed; a cluster needs ``min_cluster_points`` points, may not be larger than a person and must
+   stand ``min_cluster_height_m`` tall (a body is upright; the top of a table is flat: each ring of a
+   LiDAR mounted above it draws an arc on it at a fixed range, so the arcs move with the robot, on cells
+   the beams had crossed as free above the table from farther away);
 3. tracks: each cluster joins the nearest track within ``association_gate_m`` (else starts one); the
    speed is the least-squares slope of the track's positions over ``velocity_window_s``, the direction
    that of the line fitted through its positions over ``direction_window_s`` (a walk is straight; the
@@ -59,6 +62,8 @@ class MovingObstacleConfig:
     cluster_cell_m: float = 0.10
     min_cluster_points: int = 8
     max_cluster_extent_m: float = 1.2
+    # A cluster's returns must span this much height (two rings on a body up to ~6 m away)
+    min_cluster_height_m: float = 0.2
     # Tracking
     association_gate_m: float = 0.6
     coast_s: float = 0.6
@@ -89,6 +94,10 @@ class MovingObstacleConfig:
                 raise ValueError(f"MovingObstacleConfig.{name} must be a positive number, got {value!r}")
         if self.max_height_m <= self.min_height_m:
             raise ValueError("MovingObstacleConfig: max_height_m must exceed min_height_m")
+        if not self.min_cluster_height_m >= 0:
+            raise ValueError(
+                f"MovingObstacleConfig.min_cluster_height_m must be metres >= 0, got {self.min_cluster_height_m!r}"
+            )
         if not self.paused_memory_s >= 0:
             raise ValueError(f"MovingObstacleConfig.paused_memory_s must be seconds >= 0, got {self.paused_memory_s!r}")
 
@@ -263,27 +272,29 @@ class MovingObstacleTracker:
         return out
 
     def _dynamic_points(self, scan, lidar_to_world: np.ndarray) -> np.ndarray:
+        """(N, 3) world points of the scan that may be on something moving."""
         c = self.config
         points = np.asarray(scan.points_xyz, dtype=np.float64)
         if points.ndim != 2 or points.shape[-1] != 3 or len(points) == 0:
-            return np.zeros((0, 2))
+            return np.zeros((0, 3))
         world = points @ lidar_to_world[:3, :3].T + lidar_to_world[:3, 3]
         base_xy = (lidar_to_world @ np.linalg.inv(np.asarray(scan.lidar_to_base, dtype=np.float64)))[:2, 3]
         near = np.hypot(world[:, 0] - base_xy[0], world[:, 1] - base_xy[1]) <= c.self_radius_m
         keep = np.isfinite(world).all(axis=1) & ~near
         keep &= (world[:, 2] >= c.min_height_m) & (world[:, 2] <= c.max_height_m)
-        xy = world[keep, :2]
-        return xy[self._may_move(xy)]
+        world = world[keep]
+        return world[self._may_move(world[:, :2])]
 
-    def _clusters(self, xy: np.ndarray, sensor_xy: np.ndarray) -> list[tuple[np.ndarray, float]]:
-        """(centre, radius) of each cluster of dynamic points.
+    def _clusters(self, points: np.ndarray, sensor_xy: np.ndarray) -> list[tuple[np.ndarray, float]]:
+        """(centre, radius) of each cluster of dynamic points ((N, 3) world).
 
         The LiDAR sees the near side of a body only: the radius is half the cluster's width across the
         line of sight, and the centre lies behind the visible points' centroid (for a round body, the
         centroid of the visible half is 2 r / pi in front of the centre)."""
         c = self.config
-        if len(xy) < c.min_cluster_points:
+        if len(points) < c.min_cluster_points:
             return []
+        xy = points[:, :2]
         cell = np.floor(xy / c.cluster_cell_m).astype(np.int64)
         lo = cell.min(axis=0)
         idx = cell - lo
@@ -294,11 +305,14 @@ class MovingObstacleTracker:
         point_label = labels[idx[:, 0], idx[:, 1]]
         out = []
         for k in range(1, n + 1):
-            pts = xy[point_label == k]
+            member = point_label == k
+            pts = xy[member]
             if len(pts) < c.min_cluster_points:
                 continue
             if np.any(np.ptp(pts, axis=0) > c.max_cluster_extent_m):
                 continue  # larger than a person: not something that walks
+            if np.ptp(points[member, 2]) < c.min_cluster_height_m:
+                continue  # flat: a table top, not a body
             centroid = pts.mean(axis=0)
             sight = centroid - sensor_xy
             sight = sight / max(float(np.hypot(*sight)), 1e-9)

@@ -139,41 +139,28 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)
 
 
-def test_a_frontier_is_gone_only_when_none_is_left_near_the_goal(monkeypatch):
-    """Run again from where the robot is now, Algorithm 2 cuts the frontier into other chunks, pulls the goal
-    point elsewhere and may let a neighbour win the suppression: none of that makes the goal's frontier
-    gone. It is gone when no frontier cell is left within R_g of the goal's own position."""
+def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
+    """The goal's own candidate may lose the suppression to a neighbour once the robot has moved (and its
+    goal point moves with the robot): the frontier is gone only when no valid chunk is near the goal's."""
     from types import SimpleNamespace
 
     import anywherevla.navigation.exploration.explorer as explorer_module
     from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
-    from anywherevla.navigation.mapping.grids import UNKNOWN
     from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
 
-    grid = snapshot(walled_room(8.0, 4.0))
-    grid.camera_seen[:, : int(3.5 / 0.08)] = True  # seen west of x = 3.5 m: a frontier along x = 3.5 m
-    goal = FrontierCandidate(np.array([3.0, 2.0]), 0.0, 100, np.array([3.5, 2.0]), 40, 3.0)
-    neighbour = FrontierCandidate(np.array([3.0, 3.0]), 0.0, 150, np.array([3.5, 3.0]), 60, 3.2)  # wins the NMS
-    selections = []
-    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: selections[-1])
-    explorer = Explorer(SimpleNamespace(), SimpleNamespace(snapshot=lambda: grid), None, ExplorerConfig())
-    run = SimpleNamespace(pose=Pose2D(0.0, 2.0, 0.0))
-    config = FrontierConfig()
+    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    neighbour = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 150, np.array([3.5, 1.3]), 60, 3.2)  # wins the NMS
+    same_chunk = FrontierCandidate(np.array([3.1, 0.6]), 0.0, 90, np.array([3.5, 0.1]), 38, 3.1)  # its goal moved
+    seen = {}
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: seen["selection"])
+    mapper = SimpleNamespace(snapshot=lambda: None)
+    explorer = Explorer(SimpleNamespace(), mapper, None, ExplorerConfig())
+    run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
 
-    selections.append(FrontierSelection(neighbour, [neighbour]))  # the goal's chunk not among them
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
-    selections.append(FrontierSelection(None, []))  # nothing valid from here at all
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) is None
-    assert grid.coverage_state()[25, int(3.6 / 0.08)] == UNKNOWN
-    grid.camera_seen[:, : int(4.6 / 0.08)] = True  # the frontier moved on, 1.6 m east of the goal: beyond R_g
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) == "frontier gone"
-    # a clearly nearer frontier elsewhere replaces a goal whose frontier is still there
-    grid.camera_seen[:, : int(3.5 / 0.08)] = True
-    grid.camera_seen[:, int(3.5 / 0.08) :] = False
-    near = FrontierCandidate(np.array([0.5, 0.5]), 0.0, 100, np.array([0.5, 0.2]), 40, 1.5)
-    selections.append(FrontierSelection(near, [near]))
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), config) == "better frontier"
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour, same_chunk])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
+    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"
 
 
 def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):

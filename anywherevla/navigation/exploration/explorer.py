@@ -30,7 +30,6 @@ from anywherevla.navigation.exploration.frontiers import (
     FrontierCandidate,
     FrontierConfig,
     FrontierSelection,
-    frontier_mask,
     select_frontier_goal,
 )
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
@@ -364,19 +363,17 @@ class Explorer:
         """Every T_u: keep the current goal (``goal_xy``, where the robot drives for ``goal``) unless its
         frontier is gone or a new one is clearly nearer.
 
-        Gone: no frontier cell is left within R_g of the goal's own position (where it was selected).
-        Algorithm 2 run again from here would split the frontier differently (its chunks are cut by
-        bearing from the robot), pull the goal point elsewhere (the standoff is toward the robot) and might
-        let a neighbour win the suppression; judged at the goal's fixed place, a frontier does not seem to
-        come and go as the robot drives, sending it back and forth."""
+        Gone: no valid frontier chunk (before suppression, :class:`FrontierSelection`) has its centroid
+        within twice the blacklist radius of the goal's; a goal point moves with the robot (the standoff
+        pulls it toward the robot) and a neighbour may win the suppression from here, the chunk does not."""
         snapshot = self.mapper.snapshot()
-        mask = frontier_mask(snapshot.coverage_state(), frontier)
-        if not _any_within(mask, snapshot, goal.xy, frontier.gain_radius_m):
-            return "frontier gone"
         pose = run.pose
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
         if not selection.candidates:
-            return None
+            return "frontier gone"
+        reach = self.config.blacklist_radius_m * 2
+        if not any(np.linalg.norm(c.frontier_xy - goal.frontier_xy) < reach for c in selection.valid):
+            return "frontier gone"
         remaining = float(np.linalg.norm(goal_xy - [pose.x, pose.y]))
         best = selection.candidates[0]
         if best.distance_m < self.config.switch_ratio * remaining and np.linalg.norm(best.xy - goal_xy) > 1.0:
@@ -447,18 +444,6 @@ def _covers(mask: np.ndarray | None, costmap: Costmap, xy: np.ndarray) -> bool:
     """Whether the costmap cell under ``xy`` is set in ``mask`` (None: nothing is)."""
     rc = costmap.world_to_cell(xy)
     return mask is not None and bool(costmap.contains_cell(rc)) and bool(mask[rc[0], rc[1]])
-
-
-def _any_within(cells: np.ndarray, grid, xy: np.ndarray, radius_m: float) -> bool:
-    """Whether any set cell of the boolean grid ``cells`` lies within ``radius_m`` of ``xy``."""
-    r = int(math.ceil(radius_m / grid.resolution_m))
-    row, col = grid.world_to_cell(np.asarray(xy, dtype=np.float64))
-    r0, c0 = max(row - r, 0), max(col - r, 0)
-    rows, cols = np.nonzero(cells[r0 : row + r + 1, c0 : col + r + 1])
-    if len(rows) == 0:
-        return False
-    d = np.hypot(rows + r0 - row, cols + c0 - col) * grid.resolution_m
-    return bool((d <= radius_m).any())
 
 
 def _with_radius(config: FrontierConfig, radius_m: float) -> FrontierConfig:

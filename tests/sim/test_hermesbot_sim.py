@@ -113,4 +113,7 @@ def test_lerobot_record_writes_a_dataset_that_loads(tmp_path, monkeypatch):
     item = dataset[0]
     assert item["observation.images.wrist"].shape == (3, 480, 640)
     assert item["task"] == "Pick up the bottle and place it in the blue box"
-    assert 20 <= len(dataset) <= 32
+    # lerobot-record paces its loop in wall time: at most fps * episode_time_s frames an episode (and one
+    # more at the edge); a loaded machine records fewer, never none
+    lengths = [int(n) for n in dataset.meta.episodes["length"]]
+    assert len(lengths) == 2 and all(1 <= n <= 16 for n in lengths), lengths

@@ -62,7 +62,8 @@ class MovingObstacleConfig:
     cluster_cell_m: float = 0.10
     min_cluster_points: int = 8
     max_cluster_extent_m: float = 1.2
-    # A cluster's returns must span this much height (two rings on a body up to ~6 m away)
+    # A cluster's returns must span this much height: a body's do (two adjacent rings are 0.2 m apart on it
+    # 6 m away, and farther off more rings hit it), a table top's do not
     min_cluster_height_m: float = 0.2
     # Tracking
     association_gate_m: float = 0.6

@@ -151,14 +151,12 @@ def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
 def _table_top_points(sensor_xy, lo, hi, top_m=0.75, lidar_m=1.08):
     """Where the rings below the horizon of a LiDAR ``lidar_m`` high hit a table top ``top_m`` high over the
     rectangle lo..hi: each ring an arc at the range where it comes down to the top's height."""
-    out = []
-    for elevation in np.radians(np.arange(-15.0, 0.0, 2.0)):
-        reach = (lidar_m - top_m) / math.tan(-elevation)
-        for a in np.radians(np.arange(0.0, 360.0, 0.2)):
-            xy = np.asarray(sensor_xy) + reach * np.array([math.cos(a), math.sin(a)])
-            if np.all(xy >= lo) and np.all(xy <= hi):
-                out.append([*xy, top_m])
-    return np.array(out).reshape(-1, 3)
+    reach = (lidar_m - top_m) / np.tan(-np.radians(np.arange(-15.0, 0.0, 2.0)))  # (rings,)
+    azimuth = np.radians(np.arange(0.0, 360.0, 0.2))
+    xy = np.asarray(sensor_xy) + reach[:, None, None] * np.stack([np.cos(azimuth), np.sin(azimuth)], -1)
+    xy = xy.reshape(-1, 2)
+    xy = xy[np.all((xy >= lo) & (xy <= hi), axis=1)]
+    return np.column_stack([xy, np.full(len(xy), top_m)])
 
 
 def test_a_table_top_seen_from_a_lidar_above_it_is_not_a_walker():

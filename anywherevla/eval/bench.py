@@ -421,7 +421,8 @@ def lab_frontier_grid():
 
 
 def frontier_selection_samples(grid, robot_xy, config, repeats: int, path_checks: bool) -> tuple[list[float], object]:
-    """Algorithm 2 on ``grid``; with ``path_checks`` the costmap and one distance field are included."""
+    """Algorithm 2 on ``grid``; with ``path_checks`` the costmap, one distance field and the path lengths
+    the candidates are ranked by are included."""
     from anywherevla.navigation.exploration.frontiers import select_frontier_goal
     from anywherevla.navigation.motion.costmap import Costmap
     from anywherevla.navigation.motion.planner import GlobalPlanner
@@ -433,7 +434,7 @@ def frontier_selection_samples(grid, robot_xy, config, repeats: int, path_checks
             return select_frontier_goal(grid, robot_xy, robot_xy, config)
         costmap = Costmap.from_snapshot(grid, include_xy=robot_xy)
         field = planner.distance_field(costmap, robot_xy)
-        return select_frontier_goal(grid, robot_xy, robot_xy, config, path_check=field.reachable)
+        return select_frontier_goal(grid, robot_xy, robot_xy, config, path_lengths=field.path_lengths_m)
 
     return timed(select, repeats, warmup=0)
 

@@ -155,12 +155,47 @@ def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
     monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: seen["selection"])
     mapper = SimpleNamespace(snapshot=lambda: None)
     explorer = Explorer(SimpleNamespace(), mapper, None, ExplorerConfig())
+    # the neighbour is no nearer by path than the goal: no switch for being better
+    field_ = SimpleNamespace(path_lengths_m=lambda goals: np.linalg.norm(np.reshape(goals, (-1, 2)), axis=1))
+    monkeypatch.setattr(explorer, "_planning_field", lambda snapshot, pose: (field_, None))
+    monkeypatch.setattr(explorer, "_path_lengths", lambda f, w, goals: f.path_lengths_m(goals))
     run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
 
     seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour, same_chunk])
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
     seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
     assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"
+
+
+def test_a_frontier_nearer_only_through_a_wall_does_not_take_the_goal_over(monkeypatch):
+    """A frontier clearly nearer in a straight line, but behind a wall (its path is long), is no reason to
+    give up the goal; one clearly nearer by path is. Straight-line switching sent a robot in a corridor
+    back and forth between the corridor's end and the room behind its wall."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
+    from anywherevla.robots.interface import Pose2D
+
+    goal = FrontierCandidate(np.array([4.0, 0.0]), 0.0, 100, np.array([4.5, 0.0]), 40, 4.0)
+    behind_wall = FrontierCandidate(np.array([0.0, -1.2]), 0.0, 120, np.array([0.0, -1.7]), 40, 1.2)
+    selection = FrontierSelection(behind_wall, [behind_wall, goal], valid=[behind_wall, goal])
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: selection)
+    paths = {(4.0, 0.0): 4.0}  # the robot's path to the goal, and to the frontier behind the wall below
+    field_ = SimpleNamespace(
+        path_lengths_m=lambda goals: np.array([paths[tuple(g)] for g in np.reshape(goals, (-1, 2))])
+    )
+    explorer = Explorer(SimpleNamespace(), SimpleNamespace(snapshot=lambda: None), None, ExplorerConfig())
+    monkeypatch.setattr(explorer, "_planning_field", lambda snapshot, pose: (field_, None))
+    monkeypatch.setattr(explorer, "_path_lengths", lambda f, w, goals: f.path_lengths_m(goals))
+    run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
+
+    paths[(0.0, -1.2)] = 11.0  # round the wall's end
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
+    paths[(0.0, -1.2)] = 1.5  # through a door beside the robot
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "better frontier"
+    paths[(4.0, 0.0)] = np.inf  # no path to the goal for now (a person in the way): the navigator's call
+    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
 
 
 def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
@@ -332,8 +367,8 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
 
     far = FrontierCandidate(np.array([3.0, 1.0]), 0.0, 100, np.array([3.5, 1.0]), 40, 3.0)
 
-    def select(snapshot_, robot_xy, center, config, path_check, is_banned):
-        reachable = path_check(np.array([far.xy]))[0]
+    def select(snapshot_, robot_xy, center, config, blacklisted=None, path_lengths=None):
+        reachable = np.isfinite(path_lengths(np.array([far.xy]))[0])
         return FrontierSelection(far if reachable else None, [far], rejected_unreachable=[] if reachable else [far])
 
     monkeypatch.setattr(explorer_module, "select_frontier_goal", select)

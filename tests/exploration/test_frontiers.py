@@ -11,6 +11,7 @@ from anywherevla.navigation.exploration.frontiers import (
     first_feasible,
     frontier_clusters,
     frontier_mask,
+    nearest_by_path,
     non_maximum_suppression,
     select_frontier_goal,
     standoff_goal,
@@ -115,6 +116,23 @@ def test_first_candidate_with_a_feasible_path_wins():
     assert goal is None and len(unreachable) == 3
 
 
+def test_nearest_by_path_when_paths_are_planned():
+    """With planned paths, the goal is the candidate with the shortest path; those without a path that are
+    nearer in a straight line than the goal are the unreachable ones; the list comes shortest path first."""
+    cands = [_candidate(1, 0, distance=1), _candidate(2, 0, distance=2), _candidate(3, 0, distance=3)]
+    lengths = {1: 9.0, 2: 2.5, 3: np.inf}
+    goal, unreachable, ordered = nearest_by_path(cands, lambda xy: np.array([lengths[int(x)] for x in xy[:, 0]]))
+    assert tuple(goal.xy) == (2, 0) and goal.path_length_m == 2.5 and unreachable == []
+    assert [tuple(c.xy) for c in ordered] == [(2, 0), (1, 0), (3, 0)]
+    lengths = {1: np.inf, 2: np.inf, 3: 4.0}
+    goal, unreachable, _ = nearest_by_path(cands, lambda xy: np.array([lengths[int(x)] for x in xy[:, 0]]))
+    assert tuple(goal.xy) == (3, 0) and [tuple(c.xy) for c in unreachable] == [(1, 0), (2, 0)]
+    goal, unreachable, _ = nearest_by_path(cands, lambda xy: np.full(len(xy), np.inf))
+    assert goal is None and len(unreachable) == 3
+    with pytest.raises(ValueError, match="2 lengths for 3 goals"):
+        nearest_by_path(cands, lambda xy: np.ones(2))
+
+
 def test_select_frontier_goal_end_to_end():
     state = corridor(width=120)
     grid = snapshot(state)
@@ -139,6 +157,16 @@ def test_select_frontier_goal_end_to_end():
         blacklisted=lambda xy: np.linalg.norm(xy - first, axis=1) < 0.5,
     )
     assert np.linalg.norm(again.goal.xy - first) >= 0.5
+    # by path: the straight-line nearest goal has the longer path, so the other wins
+    by_path = select_frontier_goal(
+        grid,
+        (1.0, 1.0),
+        (1.0, 1.0),
+        FrontierConfig(exploration_radius_m=8.0),
+        path_lengths=lambda xy: np.where(np.linalg.norm(xy - first, axis=1) < 1e-9, 20.0, 5.0),
+    )
+    assert np.linalg.norm(by_path.goal.xy - first) > 0.5 and by_path.goal.path_length_m == 5.0
+    assert [c.path_length_m for c in by_path.candidates] == [5.0, 20.0]
     # everything known: no frontier, no goal
     done = select_frontier_goal(snapshot(np.full((40, 40), FREE, np.int16)), (1, 1), (1, 1))
     assert done.goal is None and done.frontier_cells == 0

@@ -279,25 +279,42 @@ class Explorer:
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
-    def _select(self, center, frontier: FrontierConfig) -> FrontierSelection:
-        snapshot = self.mapper.snapshot()
-        pose = self.mapper.pose
-        # planned on as the navigator plans: without the cells a person has just walked through (else a
-        # robot a person has just passed is walled in, and every frontier looks unreachable)
+    def _planning_field(self, snapshot, pose: Pose2D):
+        """The distance field from the robot and the walkers' ways, on the costmap the navigator plans on:
+        without the cells a person has just walked through (else a robot a person has just passed is
+        walled in, and every frontier looks unreachable)."""
         passable = self.navigator.tracker.without_trails(snapshot)
         costmap = Costmap.from_snapshot(passable, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
-        field_ = self.navigator.planner.distance_field(costmap, (pose.x, pose.y))
-        walkway = self.navigator.walkways(costmap)
+        return self.navigator.planner.distance_field(costmap, (pose.x, pose.y)), self.navigator.walkways(costmap)
 
-        def path_check(goals: np.ndarray) -> np.ndarray:
-            snapped = [self._snap(field_, g, walkway) for g in goals]
+    def _path_lengths(self, field_, walkway, goals: np.ndarray, record: bool = False) -> np.ndarray:
+        """(K,) metres of the planned path to each goal as it will be driven to (snapped out of
+        inflation and walkers' ways, :meth:`_snap`), inf where there is none; ``record``: remember
+        the snapped points for the goal selected."""
+        snapped = [self._snap(field_, g, walkway) for g in goals]
+        lengths = np.full(len(goals), np.inf)
+        ok = np.array([s is not None for s in snapped], dtype=bool)
+        if ok.any():
+            lengths[ok] = field_.path_lengths_m(np.array([s for s in snapped if s is not None]))
+        if record:
             for g, s in zip(goals, snapped, strict=True):
                 if s is not None:
                     self._snapped[tuple(np.round(g, 3))] = s
-            return np.array([s is not None for s in snapped], dtype=bool)
+        return lengths
 
+    def _select(self, center, frontier: FrontierConfig) -> FrontierSelection:
+        snapshot = self.mapper.snapshot()
+        pose = self.mapper.pose
+        field_, walkway = self._planning_field(snapshot, pose)
         self._snapped = {}
-        selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, path_check, self._is_banned)
+        selection = select_frontier_goal(
+            snapshot,
+            (pose.x, pose.y),
+            center,
+            frontier,
+            blacklisted=self._is_banned,
+            path_lengths=lambda goals: self._path_lengths(field_, walkway, goals, record=True),
+        )
         self.search_failed = not field_.ok
         if self.search_failed:  # no search could start from the robot's cell: nothing is known to be unreachable
             logger.info("exploration: no path search from the robot's cell (%s); waiting", field_.reason)
@@ -365,7 +382,10 @@ class Explorer:
 
         Gone: no valid frontier chunk (before suppression, :class:`FrontierSelection`) has its centroid
         within twice the blacklist radius of the goal's; a goal point moves with the robot (the standoff
-        pulls it toward the robot) and a neighbour may win the suppression from here, the chunk does not."""
+        pulls it toward the robot) and a neighbour may win the suppression from here, the chunk does not.
+        Nearer: by planned path, as selection ranks them; a frontier through the wall looks near in a
+        straight line, and switching to it and back is how a robot ends up going nowhere. A goal with no
+        path from here is left to the navigator (a person may be standing in the way)."""
         snapshot = self.mapper.snapshot()
         pose = run.pose
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
@@ -374,9 +394,13 @@ class Explorer:
         reach = self.config.blacklist_radius_m * 2
         if not any(np.linalg.norm(c.frontier_xy - goal.frontier_xy) < reach for c in selection.valid):
             return "frontier gone"
-        remaining = float(np.linalg.norm(goal_xy - [pose.x, pose.y]))
-        best = selection.candidates[0]
-        if best.distance_m < self.config.switch_ratio * remaining and np.linalg.norm(best.xy - goal_xy) > 1.0:
+        far = [c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) > 1.0]
+        if not far:
+            return None
+        field_, walkway = self._planning_field(snapshot, pose)
+        remaining = float(field_.path_lengths_m(goal_xy[None, :])[0])
+        best = float(np.min(self._path_lengths(field_, walkway, np.array([c.xy for c in far]))))
+        if math.isfinite(remaining) and best < self.config.switch_ratio * remaining:
             return "better frontier"
         return None
 

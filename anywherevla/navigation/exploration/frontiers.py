@@ -9,6 +9,9 @@
     non-maximum suppression within d_min, keep at most 15, nearest first
     the first candidate with a feasible path is the goal
 
+"Nearest" is the straight line, or, when the caller can plan (``path_lengths``), the length of the planned
+path: in a building the frontier behind a wall is far however near it looks.
+
 ``select_frontier_goal`` reads like that list; each step is its own function below.
 """
 
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import ndimage
@@ -69,6 +72,7 @@ class FrontierCandidate:
     frontier_xy: np.ndarray  # centroid of the frontier chunk
     size_cells: int  # cells of the chunk
     distance_m: float  # straight-line distance from the robot
+    path_length_m: float | None = None  # length of the planned path from the robot (when planned)
 
 
 @dataclass
@@ -97,11 +101,14 @@ def select_frontier_goal(
     config: FrontierConfig | None = None,
     path_check: Callable[[np.ndarray], np.ndarray] | None = None,
     blacklisted: Callable[[np.ndarray], np.ndarray] | None = None,
+    path_lengths: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> FrontierSelection:
     """Algorithm 2 on a coverage grid (``GridSnapshot.coverage_state()`` layout).
 
     path_check(goals (K, 2)) -> (K,) bool: which goals have a feasible path (None: all do).
     blacklisted(goals (K, 2)) -> (K,) bool: goals the explorer gave up on.
+    path_lengths(goals (K, 2)) -> (K,) metres of the planned path to each goal, inf where there is none:
+    given, it stands in for ``path_check`` and "nearest" is by path (:func:`nearest_by_path`).
     """
     config = config or FrontierConfig()
     state = grid.coverage_state()
@@ -118,7 +125,10 @@ def select_frontier_goal(
     valid = candidates
     candidates = non_maximum_suppression(candidates, config.nms_distance_m)[: config.max_candidates]
     candidates = sorted(candidates, key=lambda c: c.distance_m)  # nearest first
-    goal, unreachable = first_feasible(candidates, path_check)
+    if path_lengths is not None:
+        goal, unreachable, candidates = nearest_by_path(candidates, path_lengths)
+    else:
+        goal, unreachable = first_feasible(candidates, path_check)
     return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable, valid)
 
 
@@ -254,3 +264,25 @@ def first_feasible(candidates: list[FrontierCandidate], path_check) -> tuple[Fro
         if ok[k]:
             return c, candidates[:k]
     return None, list(candidates)
+
+
+def nearest_by_path(
+    candidates: list[FrontierCandidate], path_lengths: Callable[[np.ndarray], np.ndarray]
+) -> tuple[FrontierCandidate | None, list, list[FrontierCandidate]]:
+    """The candidate with the shortest planned path, those without a path that are nearer in a straight
+    line (what :func:`first_feasible` would have found unreachable before it), and every candidate with
+    its path length, shortest path first (those without one last, nearest first).
+
+    ``candidates`` come nearest first in a straight line."""
+    if not candidates:
+        return None, [], []
+    lengths = np.asarray(path_lengths(np.array([c.xy for c in candidates])), dtype=np.float64).reshape(-1)
+    if lengths.shape != (len(candidates),):
+        raise ValueError(f"path_lengths returned {lengths.shape[0]} lengths for {len(candidates)} goals")
+    planned = [replace(c, path_length_m=float(length)) for c, length in zip(candidates, lengths, strict=True)]
+    ordered = [planned[k] for k in np.argsort(lengths, kind="stable")]
+    if not np.isfinite(lengths).any():
+        return None, planned, ordered
+    goal = ordered[0]
+    unreachable = [c for c in planned if not math.isfinite(c.path_length_m) and c.distance_m <= goal.distance_m]
+    return goal, unreachable, ordered

@@ -224,9 +224,44 @@ def test_back_off_does_not_back_into_a_person_standing_behind():
     assert run.pose.y == pytest.approx(1.0 + NavigatorConfig().backoff_distance_m, abs=0.03)
 
 
+def test_the_base_does_not_drive_at_a_walker_close_by():
+    """The walker guard: whatever the plan, the base does not drive toward a person (a track that walks or
+    has walked) within walker_guard_m of touching, in the half-angle around the way it drives; turning,
+    driving away, passing beside it and a track that never walked (a chair) are left alone. A robot
+    backing up to a refuge hit a person who had stopped behind it."""
+    from anywherevla.navigation.motion.moving_obstacles import Track
+    from anywherevla.navigation.motion.navigator import guarded_speed
+
+    pose = Pose2D(0.0, 0.0, 0.0)
+    contact, guard, half = np.array([0.48]), 0.15, math.radians(60)
+    assert guarded_speed(pose, 0.2, np.array([[0.6, 0.0]]), contact, guard, half) == 0.0  # ahead
+    assert guarded_speed(pose, -0.2, np.array([[0.6, 0.0]]), contact, guard, half) == -0.2  # backing away
+    assert guarded_speed(pose, -0.2, np.array([[-0.6, 0.1]]), contact, guard, half) == 0.0  # behind
+    assert guarded_speed(pose, 0.2, np.array([[0.0, 0.6]]), contact, guard, half) == 0.2  # beside
+    assert guarded_speed(pose, 0.2, np.array([[0.7, 0.0]]), contact, guard, half) == 0.2  # 0.07 m beyond
+    assert guarded_speed(pose, 0.2, np.zeros((0, 2)), np.zeros(0), guard, half) == 0.2
+
+    # on a navigation run: a person who stopped 0.6 m behind the robot (centre to centre), its way kept
+    still = KeepOut(np.array([2.0, 1.5]), np.array([2.0, 1.5]), 0.5, 0.0, body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), still, pose=(6.0, 1.0, 0.0))
+    person = Track(1, [run.now()], [np.array([5.4, 1.0])], [0.2], radius_m=0.2, walk_velocity=np.array([-0.8, 0.0]))
+    run.navigator.tracker.tracks = [person]
+    run.drive(-0.2, 0.1)
+    assert run.robot.commands[-1] == (0.0, 0.1) and run.pose.x == pytest.approx(6.0, abs=1e-6)
+    run.drive(0.2, 0.0)  # driving away from it
+    assert run.robot.commands[-1] == (0.2, 0.0)
+    person.walk_velocity = None  # a chair the tracker never saw walk
+    run.drive(-0.2, 0.0)
+    assert run.robot.commands[-1] == (-0.2, 0.0)
+
+
 def test_config_and_recovery_registry():
     with pytest.raises(ValueError, match="refuge_failed_radius_m"):
         NavigatorConfig(refuge_failed_radius_m=-0.1)
+    with pytest.raises(ValueError, match="walker_guard_m"):
+        NavigatorConfig(walker_guard_m=float("nan"))
+    with pytest.raises(ValueError, match="walker_guard_half_angle_deg"):
+        NavigatorConfig(walker_guard_half_angle_deg=200.0)
     with pytest.raises(ValueError, match="recovery_behaviors"):
         NavigatorConfig(recovery_behaviors=("dance",))
     with pytest.raises(ValueError, match="control_period_s"):

@@ -155,6 +155,14 @@ class NavigatorConfig:
     # A refuge the robot stalls short of (stuck_timeout_s without progress) is given up, and with it the
     # cells this close to it, for the rest of the navigation
     refuge_failed_radius_m: float = 0.3
+    # Guard, the last word on every command whatever the plan (as Nav2's collision monitor stops a base
+    # whose stop zone holds a point): the base does not drive toward a tracked walker (one that walks or
+    # has walked) whose body is nearer its own than this, within this angle of the way it drives. A
+    # person who stops for the robot is not tracked as walking any more, and a refuge path is followed
+    # on the costmap without keep-outs: without the guard a robot backing up to a refuge hit a person
+    # who had stopped behind it.
+    walker_guard_m: float = 0.15
+    walker_guard_half_angle_deg: float = 60.0
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -186,6 +194,13 @@ class NavigatorConfig:
         if self.timed_keep_out_passes < 0:
             raise ValueError(
                 f"NavigatorConfig.timed_keep_out_passes must be >= 0 (0: no timing), got {self.timed_keep_out_passes!r}"
+            )
+        if not (math.isfinite(self.walker_guard_m) and self.walker_guard_m >= 0):
+            raise ValueError(f"NavigatorConfig.walker_guard_m must be metres >= 0, got {self.walker_guard_m!r}")
+        if not 0 <= self.walker_guard_half_angle_deg <= 180:
+            raise ValueError(
+                "NavigatorConfig.walker_guard_half_angle_deg must be degrees in [0, 180], "
+                f"got {self.walker_guard_half_angle_deg!r}"
             )
         if not (math.isfinite(self.refuge_failed_radius_m) and self.refuge_failed_radius_m >= 0):
             raise ValueError(
@@ -470,6 +485,7 @@ class NavigationRun:
         self.failed_refuges: list[np.ndarray] = []  # refuges the robot stalled on the way to
         self.evasions = 0
         self.yielded_s = 0.0  # time spent evading or waiting while a walking obstacle is tracked
+        self.guarding = False  # the walker guard held the base back on the last command
 
     # -- the loop --
     def now(self) -> float:
@@ -509,7 +525,28 @@ class NavigationRun:
         self.sense()
 
     def drive(self, v: float, w: float) -> None:
-        """Command (v, w) for one control cycle (recoveries use this)."""
+        """Command (v, w) for one control cycle (recoveries use this), through the walker guard
+        (:func:`guarded_speed`): no driving at a walker close by, turning is left alone."""
+        if v != 0.0 and self.pose is not None:
+            walkers = [
+                t
+                for t in self.navigator.tracker.tracks
+                if t.walk_velocity is not None or t.speed_mps >= self.config.moving_obstacles.moving_speed_mps
+            ]
+            if walkers:
+                now = self.now()
+                guarded = guarded_speed(
+                    self.pose,
+                    v,
+                    np.array([t.predicted(now) for t in walkers]),
+                    np.array([t.radius_m for t in walkers]) + self.config.costmap.robot_radius_m,
+                    self.config.walker_guard_m,
+                    math.radians(self.config.walker_guard_half_angle_deg),
+                )
+                if guarded == 0.0 and not self.guarding:
+                    logger.info("navigation: a walker close ahead of the way the base drives; not driving on")
+                self.guarding = guarded == 0.0
+                v = guarded
         self.robot.send_base_velocity(float(v), float(w))
         self.tick()
 
@@ -646,10 +683,11 @@ class NavigationRun:
     def evade(self) -> None:
         """One control cycle out of a moving obstacle's way: follow the path to a refuge (:meth:`_refuge`:
         one reached in time and clear of every obstacle's way, else the nearest cell outside the
-        keep-outs), backing up when it lies behind, or wait there."""
+        keep-outs), backing up when it lies behind, or wait there. A refuge the robot stalls short of, or
+        whose way the walker guard closed (a person stopped on it), is given up for another."""
         navigator = self.navigator
         follower = navigator.follower
-        if self.refuge_path is not None and self._refuge_stalled():
+        if self.refuge_path is not None and (self.guarding or self._refuge_stalled()):
             end = self.refuge_path[-1]
             logger.info("navigation: no way on to the refuge (%.2f, %.2f); choosing another", end[0], end[1])
             self.failed_refuges.append(end.copy())
@@ -918,6 +956,27 @@ def _parse_goal(goal) -> tuple[np.ndarray, float | None]:
     return point, yaw
 
 
+def guarded_speed(
+    pose: Pose2D,
+    v: float,
+    obstacles_xy: np.ndarray,
+    contact_m: np.ndarray,
+    guard_m: float,
+    half_angle_rad: float,
+) -> float:
+    """``v``, or 0 when the base would drive toward an obstacle it is within ``guard_m`` of touching: one
+    whose centre (``obstacles_xy``, (K, 2)) is nearer than ``contact_m`` (K,) + ``guard_m`` (its radius
+    plus the robot's is ``contact_m``) and within ``half_angle_rad`` of the way the base drives (its
+    heading, or behind it when ``v`` < 0)."""
+    if v == 0.0 or len(obstacles_xy) == 0:
+        return v
+    offsets = np.asarray(obstacles_xy, dtype=np.float64).reshape(-1, 2) - [pose.x, pose.y]
+    heading = pose.yaw if v > 0 else pose.yaw + math.pi
+    off = np.abs(angle_wrap(np.arctan2(offsets[:, 1], offsets[:, 0]) - heading))
+    close = np.linalg.norm(offsets, axis=1) < np.asarray(contact_m, dtype=np.float64) + guard_m
+    return 0.0 if bool(np.any(close & (off <= half_angle_rad))) else v
+
+
 def _behind(pose: Pose2D, path: np.ndarray, look_m: float = 0.4) -> bool:
     """Whether the path's first ``look_m`` leads off behind the robot (more than 90 degrees off its heading)."""
     here = np.array([pose.x, pose.y])
@@ -940,5 +999,6 @@ __all__ = [
     "NavigatorConfig",
     "PathFollower",
     "PathPlanner",
+    "guarded_speed",
     "register_recovery",
 ]

@@ -4,8 +4,10 @@ found or no valid frontier is left.
 Guards against the failure modes frontier explorers are known for:
 - a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
   and the reason is logged; the time a goal gets does not count the time spent giving way to people;
+- goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
+  a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
-  clearly nearer (``switch_ratio``) or the current one stopped being a frontier;
+  clearly nearer by path (``switch_ratio``) or the current one stopped being a frontier;
 - a goal reached whose frontier is still there (the camera cannot see past something) is
   blacklisted too, so the robot never keeps going back or turning in place there;
 - a goal that the navigator finds in an obstacle's inflation when it gets there (the map near a wall or
@@ -66,7 +68,7 @@ class ExplorerConfig:
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
     # not count against goal_timeout_s, up to this much per goal
     goal_yield_allowance_s: float = 60.0
-    switch_ratio: float = 0.6  # a new goal replaces the current one when nearer than this fraction
+    switch_ratio: float = 0.6  # a new goal replaces the current one when its path is shorter than this fraction
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
     turn_speed_radps: float = 0.6

@@ -247,9 +247,9 @@ def test_the_base_does_not_drive_at_a_walker_close_by():
     person = Track(1, [run.now()], [np.array([5.4, 1.0])], [0.2], radius_m=0.2, walk_velocity=np.array([-0.8, 0.0]))
     run.navigator.tracker.tracks = [person]
     run.drive(-0.2, 0.1)
-    assert run.robot.commands[-1] == (0.0, 0.1) and run.pose.x == pytest.approx(6.0, abs=1e-6)
+    assert run.robot.commands[-1] == (0.0, 0.1) and run.pose.x == pytest.approx(6.0, abs=1e-6) and run.guarding
     run.drive(0.2, 0.0)  # driving away from it
-    assert run.robot.commands[-1] == (0.2, 0.0)
+    assert run.robot.commands[-1] == (0.2, 0.0) and not run.guarding
     person.walk_velocity = None  # a chair the tracker never saw walk
     run.drive(-0.2, 0.0)
     assert run.robot.commands[-1] == (-0.2, 0.0)

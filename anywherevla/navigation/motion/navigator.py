@@ -158,9 +158,8 @@ class NavigatorConfig:
     # Guard, the last word on every command whatever the plan (as Nav2's collision monitor stops a base
     # whose stop zone holds a point): the base does not drive toward a tracked walker (one that walks or
     # has walked) whose body is nearer its own than this, within this angle of the way it drives. A
-    # person who stops for the robot is not tracked as walking any more, and a refuge path is followed
-    # on the costmap without keep-outs: without the guard a robot backing up to a refuge hit a person
-    # who had stopped behind it.
+    # refuge path is followed on the costmap without keep-outs: without the guard a robot backing up to a
+    # refuge hit a person who had stopped behind it.
     walker_guard_m: float = 0.15
     walker_guard_half_angle_deg: float = 60.0
     costmap: CostmapConfig = field(default_factory=CostmapConfig)
@@ -527,6 +526,7 @@ class NavigationRun:
     def drive(self, v: float, w: float) -> None:
         """Command (v, w) for one control cycle (recoveries use this), through the walker guard
         (:func:`guarded_speed`): no driving at a walker close by, turning is left alone."""
+        held = False
         if v != 0.0 and self.pose is not None:
             walkers = [
                 t
@@ -543,10 +543,11 @@ class NavigationRun:
                     self.config.walker_guard_m,
                     math.radians(self.config.walker_guard_half_angle_deg),
                 )
-                if guarded == 0.0 and not self.guarding:
+                held = guarded == 0.0
+                if held and not self.guarding:
                     logger.info("navigation: a walker close ahead of the way the base drives; not driving on")
-                self.guarding = guarded == 0.0
                 v = guarded
+        self.guarding = held
         self.robot.send_base_velocity(float(v), float(w))
         self.tick()
 

@@ -1,5 +1,7 @@
 """The exploration loop in small simulated worlds."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -139,32 +141,76 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)
 
 
-def test_a_frontier_is_not_gone_while_its_chunk_is_there(monkeypatch):
-    """The goal's own candidate may lose the suppression to a neighbour once the robot has moved (and its
-    goal point moves with the robot): the frontier is gone only when no valid chunk is near the goal's."""
+def test_a_frontier_is_gone_only_when_its_cells_or_its_gain_are(monkeypatch):
+    """A long frontier's chunks are cut by bearing and by count: when the frontier shrinks a little, its
+    chunk centroids move by metres, though the frontier at the goal is all there. Gone means no cell of a
+    cluster Algorithm 2 keeps near the goal's chunk centroid, or the goal no longer sees min_gain_cells
+    unknown cells. A chunk test sent a robot in a door back and forth between a corridor's two ends,
+    every T_u; so did an eta_c test, a person walking across the frontier cutting it in pieces."""
     from types import SimpleNamespace
 
     import anywherevla.navigation.exploration.explorer as explorer_module
-    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
+    from anywherevla.navigation.exploration.frontiers import (
+        FrontierCandidate,
+        FrontierConfig,
+        FrontierSelection,
+        chunk_by_bearing,
+        frontier_clusters,
+        frontier_mask,
+    )
+    from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot
     from anywherevla.robots.interface import Pose2D
 
-    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
-    neighbour = FrontierCandidate(np.array([3.0, 1.2]), 0.0, 150, np.array([3.5, 1.3]), 60, 3.2)  # wins the NMS
-    same_chunk = FrontierCandidate(np.array([3.1, 0.6]), 0.0, 90, np.array([3.5, 0.1]), 38, 3.1)  # its goal moved
+    res, config = 0.1, FrontierConfig()
+
+    def grid(state):
+        seen = state != UNKNOWN
+        return GridSnapshot(state.astype(np.int8), np.full(state.shape, 0.5, np.float32), seen, (0.0, 0.0), res)
+
+    def chunk_centroids(snapshot, robot_xy):
+        labels, sizes = frontier_clusters(frontier_mask(snapshot.coverage_state(), config), config.min_cluster_cells)
+        chunks = chunk_by_bearing(labels, sizes, snapshot, robot_xy, config.chunk_cells)
+        return np.array([c.centroid_xy for c in chunks])
+
+    robot = np.array([5.1, 1.0])
+    state = np.full((60, 102), UNKNOWN, dtype=np.int16)
+    state[:30] = FREE  # seen up to y = 3 m; a frontier 10.2 m long: three chunks
+    before = chunk_centroids(grid(state), robot)
+    assert len(before) == 3
+    frontier_xy = before[np.argmin(np.abs(before[:, 0] - robot[0]))]  # the middle chunk, the goal's
+    goal = FrontierCandidate(frontier_xy - [0.0, 0.5], math.pi / 2, 300, frontier_xy, 34, 1.6)
+
+    explorer = Explorer(SimpleNamespace(), SimpleNamespace(), None, ExplorerConfig())
+    state[25:40, 96:] = OCCUPIED  # a wall end seen at the frontier's far end: it is cut to two chunks
+    shrunk = grid(state)
+    after = chunk_centroids(shrunk, robot)
+    assert len(after) == 2 and np.min(np.linalg.norm(after - frontier_xy, axis=1)) > 1.0  # no chunk near it
+    assert not explorer._frontier_gone(shrunk, goal, config)
+    cut = state.copy()
+    cut[31, 4::14] = OCCUPIED  # a person's returns just beyond the frontier: pieces of 9 cells, under eta_c
+    labels, _ = frontier_clusters(frontier_mask(grid(cut).coverage_state(), config), config.min_cluster_cells)
+    assert not labels.any()
+    assert not explorer._frontier_gone(grid(cut), goal, config)
+    # a wedge that must hold more unknown cells than the goal sees: gone for its gain alone
+    assert explorer._frontier_gone(shrunk, goal, FrontierConfig(min_gain_cells=goal.gain * 10))
+
+    state[30:60, 30:75] = FREE  # the robot has seen what lay beyond the goal: its frontier is gone
+    assert explorer._frontier_gone(grid(state), goal, config)
+
+    # the re-evaluation gives the goal up for that reason only
     seen = {}
-    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: seen["selection"])
-    mapper = SimpleNamespace(snapshot=lambda: None)
-    explorer = Explorer(SimpleNamespace(), mapper, None, ExplorerConfig())
-    # the neighbour is no nearer by path than the goal: no switch for being better
-    field_ = SimpleNamespace(path_lengths_m=lambda goals: np.linalg.norm(np.reshape(goals, (-1, 2)), axis=1))
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, seen["left"]))
+    field_ = SimpleNamespace(path_lengths_m=lambda goals: np.linalg.norm(np.reshape(goals, (-1, 2)) - robot, axis=1))
     monkeypatch.setattr(explorer, "_planning_field", lambda snapshot, pose: (field_, None))
     monkeypatch.setattr(explorer, "_path_lengths", lambda f, w, goals: f.path_lengths_m(goals))
-    run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
-
-    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour, same_chunk])
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) is None
-    seen["selection"] = FrontierSelection(neighbour, [neighbour], valid=[neighbour])
-    assert explorer._reevaluate(run, goal, goal.xy, np.zeros(2), FrontierConfig()) == "frontier gone"
+    run = SimpleNamespace(pose=Pose2D(*robot, 0.0))
+    elsewhere = FrontierCandidate(np.array([9.0, 2.5]), 0.0, 200, np.array([9.0, 3.0]), 30, 4.4)
+    for snapshot, expected in ((shrunk, None), (grid(state), "frontier gone")):
+        explorer.mapper = SimpleNamespace(snapshot=lambda snapshot=snapshot: snapshot)
+        seen["left"] = [elsewhere]
+        assert explorer._reevaluate(run, goal, goal.xy, robot, config) == expected
+        seen["left"] = []  # no valid frontier anywhere
+        assert explorer._reevaluate(run, goal, goal.xy, robot, config) == "frontier gone"
 
 
 def test_a_frontier_nearer_only_through_a_wall_does_not_take_the_goal_over(monkeypatch):
@@ -179,7 +225,7 @@ def test_a_frontier_nearer_only_through_a_wall_does_not_take_the_goal_over(monke
 
     goal = FrontierCandidate(np.array([4.0, 0.0]), 0.0, 100, np.array([4.5, 0.0]), 40, 4.0)
     behind_wall = FrontierCandidate(np.array([0.0, -1.2]), 0.0, 120, np.array([0.0, -1.7]), 40, 1.2)
-    selection = FrontierSelection(behind_wall, [behind_wall, goal], valid=[behind_wall, goal])
+    selection = FrontierSelection(behind_wall, [behind_wall, goal])
     monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: selection)
     paths = {(4.0, 0.0): 4.0}  # the robot's path to the goal, and to the frontier behind the wall below
     field_ = SimpleNamespace(
@@ -188,6 +234,7 @@ def test_a_frontier_nearer_only_through_a_wall_does_not_take_the_goal_over(monke
     explorer = Explorer(SimpleNamespace(), SimpleNamespace(snapshot=lambda: None), None, ExplorerConfig())
     monkeypatch.setattr(explorer, "_planning_field", lambda snapshot, pose: (field_, None))
     monkeypatch.setattr(explorer, "_path_lengths", lambda f, w, goals: f.path_lengths_m(goals))
+    monkeypatch.setattr(explorer, "_frontier_gone", lambda snapshot, goal, frontier: False)  # the goal's is there
     run = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0))
 
     paths[(0.0, -1.2)] = 11.0  # round the wall's end

@@ -32,6 +32,9 @@ from anywherevla.navigation.exploration.frontiers import (
     FrontierCandidate,
     FrontierConfig,
     FrontierSelection,
+    best_viewing_yaw,
+    frontier_clusters,
+    frontier_mask,
     select_frontier_goal,
 )
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
@@ -382,19 +385,17 @@ class Explorer:
         """Every T_u: keep the current goal (``goal_xy``, where the robot drives for ``goal``) unless its
         frontier is gone or a new one is clearly nearer.
 
-        Gone: no valid frontier chunk (before suppression, :class:`FrontierSelection`) has its centroid
-        within twice the blacklist radius of the goal's; a goal point moves with the robot (the standoff
-        pulls it toward the robot) and a neighbour may win the suppression from here, the chunk does not.
+        Gone: no valid frontier is left anywhere, or none is left at the goal (:meth:`_frontier_gone`);
+        the goal's own candidate may be gone from the selection while its frontier is there (its point
+        moves with the robot, the standoff pulls it toward the robot, and a neighbour may win the
+        suppression from here).
         Nearer: by planned path, as selection ranks them; a frontier through the wall looks near in a
         straight line, and switching to it and back is how a robot ends up going nowhere. A goal with no
         path from here is left to the navigator (a person may be standing in the way)."""
         snapshot = self.mapper.snapshot()
         pose = run.pose
         selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
-        if not selection.candidates:
-            return "frontier gone"
-        reach = self.config.blacklist_radius_m * 2
-        if not any(np.linalg.norm(c.frontier_xy - goal.frontier_xy) < reach for c in selection.valid):
+        if not selection.candidates or self._frontier_gone(snapshot, goal, frontier):
             return "frontier gone"
         far = [c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) > 1.0]
         if not far:
@@ -405,6 +406,25 @@ class Explorer:
         if math.isfinite(remaining) and best < self.config.switch_ratio * remaining:
             return "better frontier"
         return None
+
+    def _frontier_gone(self, snapshot, goal: FrontierCandidate, frontier: FrontierConfig) -> bool:
+        """Whether the goal's frontier has been seen: no frontier cell (of a cluster of at least
+        ``fallback_min_cluster_cells``) is left within twice the blacklist radius of the chunk's centroid,
+        or the goal's pose no longer sees ``min_gain_cells`` unknown cells at its best yaw.
+
+        Judged on cells, not chunks: chunks are cut by bearing and by count, so when a long frontier
+        shrinks a little its chunk centroids move by metres. And not on eta_c: the frontier across the far
+        end of a 2 m corridor is about eta_c cells long once the walls' margins are off it, and a person
+        walking there cuts it in pieces for a moment; the gain tells whether the goal is still worth it."""
+        state = snapshot.coverage_state()
+        labels, _ = frontier_clusters(frontier_mask(state, frontier), self.config.fallback_min_cluster_cells)
+        cells = np.argwhere(labels > 0)
+        if len(cells) == 0:
+            return True
+        reach = self.config.blacklist_radius_m * 2
+        if not np.any(np.linalg.norm(snapshot.cell_to_world(cells) - goal.frontier_xy, axis=1) < reach):
+            return True
+        return best_viewing_yaw([goal], state, snapshot, frontier)[0].gain < frontier.min_gain_cells
 
     def _blacklist_if_still_frontier(self, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> None:
         pose = self.mapper.pose

@@ -77,18 +77,13 @@ class FrontierCandidate:
 
 @dataclass
 class FrontierSelection:
-    """What one run of Algorithm 2 found: the goal (or None) and every candidate, for logs and pictures.
-
-    ``valid``: every chunk's candidate that passed the radius, gain and blacklist filters, before the
-    non-maximum suppression and the ``max_candidates`` cut (which of two neighbours survives those depends
-    on where the robot stands: to ask whether a frontier is still there, look here)."""
+    """What one run of Algorithm 2 found: the goal (or None) and every candidate, for logs and pictures."""
 
     goal: FrontierCandidate | None
     candidates: list[FrontierCandidate] = field(default_factory=list)
     frontier_cells: int = 0
     clusters: int = 0
     rejected_unreachable: list[FrontierCandidate] = field(default_factory=list)
-    valid: list[FrontierCandidate] = field(default_factory=list)
 
 
 # ----- Algorithm 2 --------------------------------------------------------------------------------------
@@ -122,14 +117,13 @@ def select_frontier_goal(
     if blacklisted is not None and candidates:
         banned = blacklisted(np.array([c.xy for c in candidates]))
         candidates = [c for c, b in zip(candidates, banned, strict=True) if not b]
-    valid = candidates
     candidates = non_maximum_suppression(candidates, config.nms_distance_m)[: config.max_candidates]
     candidates = sorted(candidates, key=lambda c: c.distance_m)  # nearest first
     if path_lengths is not None:
         goal, unreachable, candidates = nearest_by_path(candidates, path_lengths)
     else:
         goal, unreachable = first_feasible(candidates, path_check)
-    return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable, valid)
+    return FrontierSelection(goal, candidates, int(mask.sum()), len(sizes), unreachable)
 
 
 def frontier_mask(state: np.ndarray, config: FrontierConfig | None = None) -> np.ndarray:

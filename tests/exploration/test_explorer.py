@@ -143,10 +143,11 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
 
 def test_a_frontier_is_gone_only_when_its_cells_or_its_gain_are(monkeypatch):
     """A long frontier's chunks are cut by bearing and by count: when the frontier shrinks a little, its
-    chunk centroids move by metres, though the frontier at the goal is all there. Gone means no cell of a
-    cluster Algorithm 2 keeps near the goal's chunk centroid, or the goal no longer sees min_gain_cells
-    unknown cells. A chunk test sent a robot in a door back and forth between a corridor's two ends,
-    every T_u; so did an eta_c test, a person walking across the frontier cutting it in pieces."""
+    chunk centroids move by metres, though the frontier at the goal is all there. Gone means no frontier
+    cell (clusters down to fallback_min_cluster_cells) near the goal's chunk centroid, or the goal no
+    longer sees min_gain_cells unknown cells. A chunk test sent a robot in a door back and forth between a
+    corridor's two ends, every T_u; so did an eta_c test, a person walking across the frontier cutting it
+    in pieces."""
     from types import SimpleNamespace
 
     import anywherevla.navigation.exploration.explorer as explorer_module

@@ -453,3 +453,33 @@ def test_a_bad_explorer_config_is_refused_with_the_field_named():
     with pytest.raises(ValueError, match="target_min_confidence"):
         ExplorerConfig(target_min_confidence=1.5)
     assert ExplorerConfig(goal_yield_allowance_s=0.0).goal_yield_allowance_s == 0.0  # no allowance is fine
+
+
+def test_a_frontier_goal_at_the_edge_of_a_walls_lethal_zone_is_moved_clear_of_it():
+    """Goals by the walls are common (a strip of floor along a wall is seen last). A goal a few centimetres
+    outside the lethal zone turns lethal when the wall's cells sharpen on the way there ("goal in
+    collision" after driving most of the way), so it is moved to the nearest reachable cell at least
+    goal_clearance_m clear; where there is none within the snap radius, it is kept."""
+    from types import SimpleNamespace
+
+    from anywherevla.navigation.motion.costmap import Costmap
+    from anywherevla.navigation.motion.navigator import NavigatorConfig
+    from anywherevla.navigation.motion.planner import GlobalPlanner
+    from tests.motion import snapshot, walled_room
+
+    config = NavigatorConfig()
+    costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 4.0)), config.costmap)  # wall cells y 0..0.08
+    field_ = GlobalPlanner(config.planner).distance_field(costmap, (3.0, 2.0))
+    explorer = Explorer(SimpleNamespace(), SimpleNamespace(), None, ExplorerConfig())
+    clearance = lambda xy: float(costmap.obstacle_distance_at(xy[None])[0]) - costmap.lethal_distance_m  # noqa: E731
+
+    edge = np.array([3.0, 0.44])  # reachable, 0.04 m outside the lethal zone
+    assert field_.reachable(edge[None])[0] and 0.0 <= clearance(edge) < explorer.config.goal_clearance_m
+    snapped = explorer._snap(field_, edge)
+    assert clearance(snapped) >= explorer.config.goal_clearance_m
+    assert np.linalg.norm(snapped - edge) <= explorer.config.goal_clearance_m + costmap.resolution_m
+    roomy = np.array([3.0, 1.0])
+    assert np.array_equal(explorer._snap(field_, roomy), roomy)
+    # a snap radius too small to reach a roomier cell: the goal stays where it is
+    tight = Explorer(SimpleNamespace(), SimpleNamespace(), None, ExplorerConfig(goal_snap_radius_m=0.04))
+    assert np.array_equal(tight._snap(field_, edge), edge)

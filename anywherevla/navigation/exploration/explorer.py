@@ -80,6 +80,10 @@ class ExplorerConfig:
     goal_collision_reselects: int = 2
     # A frontier goal inside an obstacle's inflation moves to the nearest reachable cell within this
     goal_snap_radius_m: float = 0.6
+    # ... and one closer than this to the lethal zone as well, when a roomier cell is within the radius: a
+    # wall's cells sharpen as the robot comes near (one more occupied cell is 5 cm), and a goal at the
+    # lethal zone's edge turns lethal on arrival ("goal in collision" after the drive there)
+    goal_clearance_m: float = 0.1
     # Completeness fallback when Algorithm 2 finds nothing: smaller clusters and gains are accepted
     fallback_min_cluster_cells: int = 4
     fallback_min_gain_cells: int = 15
@@ -97,6 +101,7 @@ class ExplorerConfig:
             "blacklist_radius_m",
             "goal_yield_allowance_s",
             "goal_snap_radius_m",
+            "goal_clearance_m",
             "retries_of_transient_failures",
             "goal_collision_reselects",
             "search_failure_waits",
@@ -331,27 +336,40 @@ class Explorer:
 
     def _snap(self, field_, goal_xy: np.ndarray, walkway: np.ndarray | None = None) -> np.ndarray | None:
         """The goal, or the nearest reachable cell within ``goal_snap_radius_m`` when the goal itself is too
-        close to an obstacle (frontier goals near walls often are), or lies in a moving obstacle's way
-        (``walkway``: the middle of a corridor a person walks, where the robot would have to make way
-        again and again); in such a way only when there is no other cell within the radius."""
+        close to an obstacle (frontier goals near walls often are: in the lethal zone, or less than
+        ``goal_clearance_m`` outside it), or lies in a moving obstacle's way (``walkway``: the middle of a
+        corridor a person walks, where the robot would have to make way again and again). Failing a cell
+        that is both roomy and out of the way: the goal if it is reachable and out of the way, then a
+        reachable cell out of the way, then the goal itself, then any reachable cell."""
         costmap = field_.costmap
         rc = costmap.world_to_cell(goal_xy)
-        if field_.reachable(goal_xy[None, :])[0] and not _covers(walkway, costmap, goal_xy):
+        reachable_goal = bool(field_.reachable(goal_xy[None, :])[0])
+        min_distance = costmap.lethal_distance_m + self.config.goal_clearance_m
+        roomy_goal = float(costmap.obstacle_distance_at(goal_xy)) >= min_distance
+        in_way = _covers(walkway, costmap, goal_xy)
+        if reachable_goal and roomy_goal and not in_way:
             return goal_xy
         r = int(np.ceil(self.config.goal_snap_radius_m / costmap.resolution_m))
-        r0, c0 = max(rc[0] - r, 0), max(rc[1] - r, 0)
-        window = field_.costs[r0 : rc[0] + r + 1, c0 : rc[1] + r + 1]
+        rows = slice(max(rc[0] - r, 0), max(rc[0] + r + 1, 0))
+        cols = slice(max(rc[1] - r, 0), max(rc[1] + r + 1, 0))
+        window = field_.costs[rows, cols]
         if window.size == 0:
             return None
         reachable = np.isfinite(window)
+        aside = reachable if walkway is None else reachable & ~walkway[rows, cols]
+        roomy = costmap.obstacle_distance_m[rows, cols] >= min_distance
+        snapped = self._nearest(costmap, goal_xy, aside & roomy, rows.start, cols.start)
+        if snapped is not None:
+            return snapped
+        if reachable_goal and not in_way:
+            return goal_xy
         if walkway is not None:
-            aside = reachable & ~walkway[r0 : rc[0] + r + 1, c0 : rc[1] + r + 1]
-            snapped = self._nearest(costmap, goal_xy, aside, r0, c0)
+            snapped = self._nearest(costmap, goal_xy, aside, rows.start, cols.start)
             if snapped is not None:
                 return snapped
-            if field_.reachable(goal_xy[None, :])[0]:
+            if reachable_goal:
                 return goal_xy
-        return self._nearest(costmap, goal_xy, reachable, r0, c0)
+        return self._nearest(costmap, goal_xy, reachable, rows.start, cols.start)
 
     def _nearest(self, costmap, goal_xy: np.ndarray, window: np.ndarray, r0: int, c0: int) -> np.ndarray | None:
         """The centre of the window's true cell nearest the goal, when within ``goal_snap_radius_m``."""

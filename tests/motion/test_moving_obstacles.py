@@ -77,6 +77,8 @@ def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
         person = np.array([1.0 + 0.08 * seq, 2.0])
         points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
         assert tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+        if seq == 8:  # tracked 0.4 s (0.32 m): moving, in the short window's direction, no line fitted yet
+            assert [(k.speed_mps > 0, k.line_fitted) for k in tracker.keep_outs()] == [(True, False)]
     assert not tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)  # same scan twice
     moving = tracker.moving_tracks()
     assert len(moving) == 1, tracker.tracks
@@ -90,6 +92,7 @@ def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
     assert not keep_out.contains(robot + [0.0, 0.7])  # a step aside is clear
     assert not keep_out.contains(person - [0.8, 0.0])  # behind the person is clear
     assert keep_out.along(robot) > 0 and abs(keep_out.across(robot)) < 0.1
+    assert keep_out.line_fitted  # 2 m walked along a line
 
 
 def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
@@ -202,6 +205,9 @@ def test_a_walker_heading_for_a_wall_is_expected_back_along_its_line():
     assert turning.turn_m == pytest.approx(wall_x - 2.0 - 0.2, abs=RES)
     assert beside.turn_m == pytest.approx(turning.turn_m)  # the wall 0.3 m beside it does not turn it
     assert math.isinf(standing.turn_m)
+    # a direction not fitted to a line through the walk (a track just picked up) finds no turn
+    (rough,) = with_turns([replace(east, line_fitted=False)], costmap)
+    assert math.isinf(rough.turn_m)
     t = turning.time_to_reach(np.array([[4.0, 2.0], [1.0, 2.0], [9.0, 2.0]]))
     assert t[0] == pytest.approx((2.0 - 0.5) / 0.8)  # ahead: as without a wall
     back_from = turning.turn_m

@@ -26,7 +26,10 @@ at 0.3 m/s at most walks into it unless the base steps aside in time. Each new s
    cells metres long that closes doors and corridors for seconds after it has gone; the cells near a
    track's recent positions that are not static structure are given back to the planner.
 
-A walker heading for a wall is taken to turn there and come back along its line (:func:`with_turns`);
+A walker heading for a wall is taken to turn there and come back along its line (:func:`with_turns`),
+once its direction is that of a line fitted through its walk: the short window's direction of a track
+just picked up was off by 8-24 degrees for a person walking down a corridor, and such a line meets the
+corridor's side wall a few metres on, so that the way back crosses the corridor where the robot stands;
 :meth:`KeepOut.time_to_reach` tells when it gets to a point. The navigator keeps the robot off the
 cells it would not be through in time, and steps aside when caught in the way (:mod:`.navigator`).
 """
@@ -116,6 +119,10 @@ class Track:
     # the way it last walked (at the fastest it has walked) and when that was (None: never seen walking)
     walk_velocity: np.ndarray | None = None
     walked_s: float = -math.inf
+    # whether the direction (of the velocity, of the walk) is that of a line fitted through the walk, not
+    # the short window's, which is noisy
+    line_fitted: bool = False
+    walk_line_fitted: bool = False
 
     @property
     def position(self) -> np.ndarray:
@@ -150,6 +157,7 @@ class KeepOut:
     position: np.ndarray | None = None
     body_radius_m: float = 0.0
     turn_m: float = math.inf
+    line_fitted: bool = True  # the direction is a fitted line's (False: too rough to find a turn by)
 
     def time_to_reach(self, xy) -> np.ndarray:
         """(...,) seconds until the obstacle's disc (``radius_m``), walking on along its line at its speed,
@@ -346,20 +354,21 @@ class MovingObstacleTracker:
                 best.positions.pop(0)
                 best.radii.pop(0)
             best.radius_m = float(np.median(best.radii))
-            best.velocity = self._velocity(best)
+            best.velocity, best.line_fitted = self._velocity(best)
             if best.speed_mps >= c.moving_speed_mps:  # its way, at the fastest it has walked (it slows to stop)
                 before = 0.0 if best.walk_velocity is None else float(np.hypot(*best.walk_velocity))
                 fastest = max(best.speed_mps, before)
                 best.walk_velocity, best.walked_s = best.velocity * (fastest / best.speed_mps), t
+                best.walk_line_fitted = best.line_fitted
 
-    def _velocity(self, track: Track) -> np.ndarray:
+    def _velocity(self, track: Track) -> tuple[np.ndarray, bool]:
         c = self.config
         all_times = np.array(track.times)
         all_pos = np.array(track.positions)
         recent = all_times >= all_times[-1] - c.velocity_window_s
         times, pos = all_times[recent], all_pos[recent]
         if len(times) < 3 or times[-1] - times[0] < c.min_track_span_s:
-            return np.zeros(2)
+            return np.zeros(2), False
         tc = times - times.mean()
         velocity = (tc @ (pos - pos.mean(axis=0))) / float(tc @ tc)
         centred = all_pos - all_pos.mean(axis=0)
@@ -367,8 +376,8 @@ class MovingObstacleTracker:
         axis = vt[0]
         spread = float(np.ptp(centred @ axis))
         if spread >= c.min_direction_spread_m and sv[0] > 3.0 * (sv[1] if len(sv) > 1 else 0.0):
-            velocity = float(velocity @ axis) * axis  # along the fitted line of the walk
-        return velocity
+            return float(velocity @ axis) * axis, True  # along the fitted line of the walk
+        return velocity, False
 
     # ----- output -----------------------------------------------------------------------------------
     def moving_tracks(self) -> list[Track]:
@@ -385,15 +394,17 @@ class MovingObstacleTracker:
             t = tr.last_seen_s if now_s is None else now_s
             radius = tr.radius_m + self.robot_radius_m + c.margin_m
             if tr.speed_mps >= c.moving_speed_mps:
-                here, velocity = tr.predicted(t), tr.velocity
+                here, velocity, fitted = tr.predicted(t), tr.velocity, tr.line_fitted
             elif tr.walk_velocity is not None and t - tr.walked_s <= c.paused_memory_s:
-                here, velocity = tr.position, tr.walk_velocity  # paused: it walks on once it may
+                here, velocity, fitted = tr.position, tr.walk_velocity, tr.walk_line_fitted  # paused: walks on later
             else:  # standing: its disc
                 out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position, tr.radius_m))
                 continue
             speed = float(np.hypot(*velocity))
             length = min(speed * c.horizon_s, c.max_sweep_m)
-            out.append(KeepOut(here, here + velocity / speed * length, radius, speed, here, tr.radius_m))
+            out.append(
+                KeepOut(here, here + velocity / speed * length, radius, speed, here, tr.radius_m, line_fitted=fitted)
+            )
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:
@@ -470,14 +481,15 @@ def with_turns(keep_outs: list[KeepOut], costmap, max_distance_m: float = 30.0) 
     """The keep-outs with ``turn_m`` set: how far each moving obstacle walks along its line before its body
     (``body_radius_m``) meets the first occupied cell on the line (sampled every cell; occupied cells the
     line starts in are skipped; inf when it meets none within ``max_distance_m`` or leaves the costmap).
-    A wall beside the line (a person walking along it) is no turn."""
+    A wall beside the line (a person walking along it) is no turn. Nor is one met by a line not fitted to
+    the walk (``line_fitted`` False): inf."""
     res = costmap.resolution_m
     steps = np.arange(0.0, max_distance_m, res)
     out = []
     for k in keep_outs:
         d = k.end - k.start
         n = float(np.hypot(*d))
-        if n < 1e-9 or k.speed_mps <= 0:
+        if n < 1e-9 or k.speed_mps <= 0 or not k.line_fitted:
             out.append(k)
             continue
         here = k.start if k.position is None else k.position

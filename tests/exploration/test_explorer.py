@@ -473,7 +473,7 @@ def test_a_frontier_goal_at_the_edge_of_a_walls_lethal_zone_is_moved_clear_of_it
     explorer = Explorer(SimpleNamespace(), SimpleNamespace(), None, ExplorerConfig())
     clearance = lambda xy: float(costmap.obstacle_distance_at(xy[None])[0]) - costmap.lethal_distance_m  # noqa: E731
 
-    edge = np.array([3.0, 0.44])  # reachable, 0.04 m outside the lethal zone
+    edge = np.array([3.0, 0.44])  # reachable, one 0.08 m cell outside the lethal zone
     assert field_.reachable(edge[None])[0] and 0.0 <= clearance(edge) < explorer.config.goal_clearance_m
     snapped = explorer._snap(field_, edge)
     assert clearance(snapped) >= explorer.config.goal_clearance_m

@@ -126,6 +126,46 @@ def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
         MovingObstacleConfig(paused_memory_s=-1.0)
 
 
+def test_a_walker_that_stops_close_to_the_robot_is_taken_to_wait_for_it():
+    """A person stops for a robot in its way. Picked up again just before it stopped, its track has walked
+    too little for a line fit, and the short window's direction is 60 degrees off the robot: that way
+    leaves the robot outside it, and each waits for the other. Within give_way_distance_m the way is
+    taken to run through the robot instead; for paused_memory_s, then the person is a disc."""
+
+    def stop_close(config):
+        tracker = MovingObstacleTracker(config, robot_radius_m=0.28)
+        grid = _room_snapshot()
+        robot = np.array([4.0, 2.0])
+        heading = np.array([math.cos(math.radians(60)), math.sin(math.radians(60))])
+        start = np.array([3.19, 2.0]) - 0.48 * heading
+        for seq in range(26):  # 0.6 s at 0.8 m/s (0.48 m, no line), then stands 0.81 m from the robot
+            person = start + 0.08 * min(seq, 6) * heading
+            points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
+            tracker.update(_scan(points, robot, seq), _pose_matrix(robot), grid)
+        assert tracker.moving_tracks() == []
+        return tracker, robot, points, grid, seq
+
+    tracker, robot, _, _, _ = stop_close(MovingObstacleConfig(give_way_distance_m=0.0))
+    (walked,) = tracker.keep_outs()
+    assert not walked.line_fitted and not walked.contains(robot)  # the window's way misses the robot
+
+    config = MovingObstacleConfig()
+    tracker, robot, points, grid, seq = stop_close(config)
+    (waiting,) = tracker.keep_outs()
+    assert waiting.contains(robot) and waiting.along(robot) > 0 and abs(waiting.across(robot)) < 0.05
+    assert waiting.speed_mps == pytest.approx(walked.speed_mps) and not waiting.line_fitted  # at its walk's speed
+    assert not waiting.contains(robot + [0.0, 0.75])  # stepping aside across it makes way
+    stood = seq
+    for seq in range(stood + 1, stood + 1 + int(round(config.paused_memory_s * 10))):  # it goes on standing
+        tracker.update(_scan(points, robot + [0.0, 0.75], seq), _pose_matrix(robot + [0.0, 0.75]), grid)
+        if seq * 0.1 < config.paused_memory_s:  # it stood for the robot after walking 0.6 s
+            assert tracker.keep_outs()[0].contains(robot), seq  # where the robot stood: not where it is
+    (standing,) = tracker.keep_outs()
+    assert standing.speed_mps == 0.0 and not standing.contains(robot)  # once per stop, not again
+    with pytest.raises(ValueError, match="give_way_distance_m"):
+        MovingObstacleConfig(give_way_distance_m=-0.5)
+
+
 def test_walls_and_a_stool_seen_from_a_driving_robot_are_not_moving():
     grid = _room_snapshot(stool_xy=(4.0, 1.0))
     tracker = MovingObstacleTracker()

@@ -87,6 +87,10 @@ class MovingObstacleConfig:
     # A walker that stops (for the robot in its way, or to turn round) keeps its way this long: it is
     # expected to walk on, and a robot standing in front of it must make way
     paused_memory_s: float = 20.0
+    # A walker that stands with the robot's centre this close to its own is taken to wait for the robot:
+    # its way is taken to run from where it stands through where the robot stood then (for
+    # paused_memory_s at most), in place of a paused direction that was not fitted to a line
+    give_way_distance_m: float = 1.2
     # Trail: occupied cells within the track's radius plus this of its positions over trail_s are freed
     trail_s: float = 3.0
     trail_margin_m: float = 0.12
@@ -104,6 +108,11 @@ class MovingObstacleConfig:
             )
         if not self.paused_memory_s >= 0:
             raise ValueError(f"MovingObstacleConfig.paused_memory_s must be seconds >= 0, got {self.paused_memory_s!r}")
+        if not self.give_way_distance_m >= 0:
+            raise ValueError(
+                "MovingObstacleConfig.give_way_distance_m must be metres >= 0 (0: never), "
+                f"got {self.give_way_distance_m!r}"
+            )
 
 
 @dataclass
@@ -123,6 +132,11 @@ class Track:
     # the short window's, which is noisy
     line_fitted: bool = False
     walk_line_fitted: bool = False
+    # standing for the robot: the unit direction of its way (toward the robot) and since when (None: not
+    # waiting); ``waited`` holds once it has waited while it stands, so that it waits once per stop
+    waiting_direction: np.ndarray | None = None
+    waiting_since_s: float = -math.inf
+    waited: bool = False
 
     @property
     def position(self) -> np.ndarray:
@@ -240,9 +254,11 @@ class MovingObstacleTracker:
         self._last_seq = seq
         t = float(scan.stamp_s if now_s is None else now_s)
         self._count(snapshot)
-        points = self._dynamic_points(scan, lidar_to_world)
+        base_xy = (lidar_to_world @ np.linalg.inv(np.asarray(scan.lidar_to_base, dtype=np.float64)))[:2, 3]
+        points = self._dynamic_points(scan, lidar_to_world, base_xy)
         clusters = self._clusters(points, lidar_to_world[:2, 3])
         self._associate(clusters, t)
+        self._waiting(base_xy, t)
         return True
 
     def _count(self, snapshot: GridSnapshot) -> None:
@@ -280,14 +296,13 @@ class MovingObstacleTracker:
             out[out] = (n_obs >= c.min_observations) & (occupied[idx] <= c.static_fraction * n_obs)
         return out
 
-    def _dynamic_points(self, scan, lidar_to_world: np.ndarray) -> np.ndarray:
-        """(N, 3) world points of the scan that may be on something moving."""
+    def _dynamic_points(self, scan, lidar_to_world: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
+        """(N, 3) world points of the scan that may be on something moving (``base_xy``: the robot's centre)."""
         c = self.config
         points = np.asarray(scan.points_xyz, dtype=np.float64)
         if points.ndim != 2 or points.shape[-1] != 3 or len(points) == 0:
             return np.zeros((0, 3))
         world = points @ lidar_to_world[:3, :3].T + lidar_to_world[:3, 3]
-        base_xy = (lidar_to_world @ np.linalg.inv(np.asarray(scan.lidar_to_base, dtype=np.float64)))[:2, 3]
         near = np.hypot(world[:, 0] - base_xy[0], world[:, 1] - base_xy[1]) <= c.self_radius_m
         keep = np.isfinite(world).all(axis=1) & ~near
         keep &= (world[:, 2] >= c.min_height_m) & (world[:, 2] <= c.max_height_m)
@@ -360,6 +375,25 @@ class MovingObstacleTracker:
                 fastest = max(best.speed_mps, before)
                 best.walk_velocity, best.walked_s = best.velocity * (fastest / best.speed_mps), t
                 best.walk_line_fitted = best.line_fitted
+                best.waiting_direction, best.waited = None, False
+
+    def _waiting(self, robot_xy: np.ndarray, t: float) -> None:
+        """A walker that has just stopped with the robot within ``give_way_distance_m`` is taken to stand for
+        it: a person stops for a robot in its way, a metre or less in front of it. The way it will walk on
+        runs through where the robot stands. Its walked direction may not say so: a track picked up again
+        after the body was hidden, as it slowed to stop, had its short window's direction 50 degrees off
+        the corridor it walked down, and the robot took that way as the one to keep out of; person and
+        robot each waited for the other until the navigation gave up."""
+        c = self.config
+        for tr in self.tracks:
+            if tr.waited or tr.walk_velocity is None or tr.speed_mps >= c.moving_speed_mps:
+                continue
+            if t - tr.walked_s > c.paused_memory_s:
+                continue  # it has stood a while: not stopped for the robot
+            toward = robot_xy - tr.position
+            d = float(np.hypot(*toward))
+            if 1e-6 < d <= c.give_way_distance_m:
+                tr.waiting_direction, tr.waiting_since_s, tr.waited = toward / d, t, True
 
     def _velocity(self, track: Track) -> tuple[np.ndarray, bool]:
         c = self.config
@@ -384,27 +418,33 @@ class MovingObstacleTracker:
         return [tr for tr in self.tracks if tr.speed_mps >= self.config.moving_speed_mps]
 
     def keep_outs(self, now_s: float | None = None) -> list[KeepOut]:
-        """The capsules the robot's centre must stay out of, one per track: a moving one's way ahead (a
-        walker that stopped less than ``paused_memory_s`` ago: the way it walked, from where it stands), a
-        standing one's disc (the grid's cells under it are given back as its trail, so the disc is what
-        keeps the planner off it)."""
+        """The capsules the robot's centre must stay out of: a moving track's way ahead; for a walker that
+        stopped less than ``paused_memory_s`` ago, the way it walked, from where it stands, and for one
+        standing for the robot (:meth:`_waiting`) the way through where the robot stood, in place of the
+        walked way when that was not fitted to a line; a standing track's disc (the grid's cells under it
+        are given back as its trail, so the disc is what keeps the planner off it)."""
         c = self.config
         out = []
         for tr in self.tracks:
             t = tr.last_seen_s if now_s is None else now_s
             radius = tr.radius_m + self.robot_radius_m + c.margin_m
+            ways = []  # (from, velocity, fitted)
             if tr.speed_mps >= c.moving_speed_mps:
-                here, velocity, fitted = tr.predicted(t), tr.velocity, tr.line_fitted
-            elif tr.walk_velocity is not None and t - tr.walked_s <= c.paused_memory_s:
-                here, velocity, fitted = tr.position, tr.walk_velocity, tr.walk_line_fitted  # paused: walks on later
-            else:  # standing: its disc
+                ways.append((tr.predicted(t), tr.velocity, tr.line_fitted))
+            else:
+                paused = tr.walk_velocity is not None and t - tr.walked_s <= c.paused_memory_s
+                waiting = tr.waiting_direction is not None and t - tr.waiting_since_s <= c.paused_memory_s
+                if paused and (tr.walk_line_fitted or not waiting):  # paused: walks on later
+                    ways.append((tr.position, tr.walk_velocity, tr.walk_line_fitted))
+                if waiting:  # standing for the robot: walks on through where it stood
+                    speed = float(np.hypot(*tr.walk_velocity))
+                    ways.append((tr.position, tr.waiting_direction * speed, False))
+            if not ways:  # standing: its disc
                 out.append(KeepOut(tr.position, tr.position, radius, 0.0, tr.position, tr.radius_m))
-                continue
-            speed = float(np.hypot(*velocity))
-            length = min(speed * c.horizon_s, c.max_sweep_m)
-            out.append(
-                KeepOut(here, here + velocity / speed * length, radius, speed, here, tr.radius_m, line_fitted=fitted)
-            )
+            for here, velocity, fitted in ways:
+                speed = float(np.hypot(*velocity))
+                end = here + velocity / speed * min(speed * c.horizon_s, c.max_sweep_m)
+                out.append(KeepOut(here, end, radius, speed, here, tr.radius_m, line_fitted=fitted))
         return out
 
     def without_trails(self, snapshot: GridSnapshot) -> GridSnapshot:

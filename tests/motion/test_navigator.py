@@ -255,6 +255,30 @@ def test_the_base_does_not_drive_at_a_walker_close_by():
     assert run.robot.commands[-1] == (-0.2, 0.0)
 
 
+def test_a_refuge_found_in_a_walkers_way_once_there_is_given_up_for_another():
+    """A refuge is kept while a keep-out covers it by less than refuge_hysteresis_m, but not once the robot
+    stands at it inside the keep-out: a person who stopped for the robot 0.47 m beside its way (closer than
+    0.48 m: it does not walk on) and a robot waiting at its refuge stood until the navigation gave up."""
+    pose = (6.0, 1.0, 0.0)
+
+    def at_refuge(person_y):  # a person paused at x = 5.3, its way +x along y = person_y
+        start = np.array([5.3, person_y])
+        walker = KeepOut(start, start + [6.0, 0.0], 0.53, 0.8, start.copy(), body_radius_m=0.2)
+        run = _run_with_a_walker(NavigatorConfig(), walker, pose)
+        run.refuge_path = np.array([[5.8, 1.0], [6.0, 1.0]])
+        run.refuge_progress = (run.pose, run.now())
+        run.evade()
+        return run, walker
+
+    run, walker = at_refuge(1.55)  # 0.55 m beside the way: outside the keep-out, the refuge is kept
+    assert not walker.contains(np.array(pose[:2])) and np.allclose(run.refuge_path[-1], [6.0, 1.0])
+    assert run.failed_refuges == []
+    run, walker = at_refuge(1.50)  # 0.50 m: inside by 0.03 m, less than the hysteresis
+    assert walker.contains(np.array(pose[:2])) and not walker.contains(np.array(pose[:2]), -0.04)
+    assert len(run.failed_refuges) == 1 and np.allclose(run.failed_refuges[0], [6.0, 1.0])
+    assert run.refuge_path is not None and not walker.contains(run.refuge_path[-1])
+
+
 def test_config_and_recovery_registry():
     with pytest.raises(ValueError, match="refuge_failed_radius_m"):
         NavigatorConfig(refuge_failed_radius_m=-0.1)

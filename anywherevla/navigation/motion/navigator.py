@@ -685,12 +685,18 @@ class NavigationRun:
         """One control cycle out of a moving obstacle's way: follow the path to a refuge (:meth:`_refuge`:
         one reached in time and clear of every obstacle's way, else the nearest cell outside the
         keep-outs), backing up when it lies behind, or wait there. A refuge the robot stalls short of, or
-        whose way the walker guard closed (a person stopped on it), is given up for another."""
+        whose way the walker guard closed (a person stopped on it), is given up for another; so is one the
+        robot has got to that lies in an obstacle's way after all (:meth:`_in_way_at_refuge`)."""
         navigator = self.navigator
         follower = navigator.follower
         if self.refuge_path is not None and (self.guarding or self._refuge_stalled()):
             end = self.refuge_path[-1]
             logger.info("navigation: no way on to the refuge (%.2f, %.2f); choosing another", end[0], end[1])
+            self.failed_refuges.append(end.copy())
+            self.refuge_path = None
+        elif self.refuge_path is not None and self._in_way_at_refuge():
+            end = self.refuge_path[-1]
+            logger.info("navigation: the refuge (%.2f, %.2f) is in a walker's way; choosing another", end[0], end[1])
             self.failed_refuges.append(end.copy())
             self.refuge_path = None
         if self.refuge_path is None or self._refuge_unsafe():
@@ -750,6 +756,20 @@ class NavigationRun:
         end = self.refuge_path[-1]
         short = math.hypot(self.pose.x - end[0], self.pose.y - end[1]) > 2 * c.follower.goal_tolerance_m
         return short and self.now() - since >= c.stuck_timeout_s
+
+    def _in_way_at_refuge(self) -> bool:
+        """Whether the robot stands at its refuge (within twice the goal tolerance) inside a keep-out.
+
+        A refuge is kept while a keep-out covers it by less than ``refuge_hysteresis_m``, so that estimates
+        jittering about its edge do not swap refuges every cycle; a person's line shifts by more than that
+        as it walks on. One chosen 0.59 m beside a person's line (0.53 m keep-out) was 0.47 m beside it,
+        when the person had stopped for the robot standing there: a person stops for a robot within
+        0.48 m of its way. Both stood until the navigation gave up."""
+        end = self.refuge_path[-1]
+        here = np.array([self.pose.x, self.pose.y])
+        if float(np.hypot(*(here - end))) > 2 * self.config.follower.goal_tolerance_m:
+            return False
+        return any(bool(k.contains(here)) for k in self.keep_outs)
 
     def _not_failed(self, costmap: Costmap) -> np.ndarray:
         """Cells farther than ``refuge_failed_radius_m`` from every refuge the robot stalled on the way to."""

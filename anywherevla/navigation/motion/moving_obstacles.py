@@ -380,10 +380,10 @@ class MovingObstacleTracker:
     def _waiting(self, robot_xy: np.ndarray, t: float) -> None:
         """A walker that has just stopped with the robot within ``give_way_distance_m`` is taken to stand for
         it: a person stops for a robot in its way, a metre or less in front of it. The way it will walk on
-        runs through where the robot stands. Its walked direction may not say so: a track picked up again
-        after the body was hidden, as it slowed to stop, had its short window's direction 50 degrees off
-        the corridor it walked down, and the robot took that way as the one to keep out of; person and
-        robot each waited for the other until the navigation gave up."""
+        runs through where the robot stands. Its walked direction may not say so: a person's track, lost for
+        2 s and picked up again as the person stepped on and stopped, had its short window's direction 46
+        degrees off the corridor, and the robot took that way as the one to keep out of; person and robot
+        each waited for the other until the navigation gave up."""
         c = self.config
         for tr in self.tracks:
             if tr.waited or tr.walk_velocity is None or tr.speed_mps >= c.moving_speed_mps:

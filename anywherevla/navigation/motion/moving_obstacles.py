@@ -30,8 +30,10 @@ A walker heading for a wall is taken to turn there and come back along its line 
 once its direction is that of a line fitted through its walk: the short window's direction of a track
 just picked up was off by 8-24 degrees for a person walking down a corridor, and such a line meets the
 corridor's side wall a few metres on, so that the way back crosses the corridor where the robot stands;
-:meth:`KeepOut.time_to_reach` tells when it gets to a point. The navigator keeps the robot off the
-cells it would not be through in time, and steps aside when caught in the way (:mod:`.navigator`).
+:meth:`KeepOut.time_to_reach` tells when it gets to a point. A walker that stops a metre or so from the
+robot is taken to stand for it, its way running through the robot (:meth:`MovingObstacleTracker._waiting`).
+The navigator keeps the robot off the cells it would not be through in time, and steps aside when caught
+in the way (:mod:`.navigator`).
 """
 
 from __future__ import annotations

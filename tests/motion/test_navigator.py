@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import anywherevla.navigation.motion.navigator as navigator_module
-from anywherevla.navigation.mapping.grids import OCCUPIED
+from anywherevla.navigation.mapping.grids import FREE, OCCUPIED
 from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.moving_obstacles import KeepOut, keep_out_mask
 from anywherevla.navigation.motion.navigator import (
@@ -19,7 +19,7 @@ from anywherevla.navigation.motion.navigator import (
     register_recovery,
 )
 from anywherevla.robots.interface import Pose2D
-from tests.motion import snapshot, wall_x, walled_room
+from tests.motion import RES, snapshot, wall_x, walled_room
 
 # ----- a kinematic robot and a fixed map: the navigator's logic without the simulator ---------------------
 
@@ -277,6 +277,37 @@ def test_a_refuge_found_in_a_walkers_way_once_there_is_given_up_for_another():
     assert walker.contains(np.array(pose[:2])) and not walker.contains(np.array(pose[:2]), -0.04)
     assert len(run.failed_refuges) == 1 and np.allclose(run.failed_refuges[0], [6.0, 1.0])
     assert run.refuge_path is not None and not walker.contains(run.refuge_path[-1])
+
+
+def test_of_two_refuges_in_time_the_one_ahead_on_the_way_is_taken_with_the_goal_loss_weight():
+    """A 1.8 m corridor (no room beside a walker on its middle) with two alcoves off it; the robot drives
+    west to (1, 0.9) and a person comes up behind it, faster. Both alcoves are reached in time; the one
+    1.4 m behind is the nearer, the one 1.8 m ahead keeps the ground won, and refuge_goal_loss_weight
+    (1 m more per metre given up) makes it the choice. A robot that stepped back to the nearest doorway
+    each time never got along the lab's corridor while its person walked up and down."""
+    occupancy = walled_room(20.0, 3.4)
+    row = int(round(1.8 / RES))
+    occupancy[row, :] = OCCUPIED
+    for lo, hi in ((3.7, 4.7), (6.9, 7.9)):  # the alcoves' openings, centres x = 4.2 and x = 7.4
+        occupancy[row, int(round(lo / RES)) : int(round(hi / RES))] = FREE
+
+    def refuge_end(weight):
+        robot = _KinematicRobot(pose=(6.0, 0.9, math.pi))
+        navigator = Navigator(robot, _FixedMapper(robot, occupancy), config=NavigatorConfig(**weight))
+        start = np.array([19.0, 0.9])
+        walker = KeepOut(start, start - [6.0, 0.0], 0.53, 0.8, start.copy(), body_radius_m=0.2)
+        navigator.track_moving_obstacles = lambda snapshot: [walker]
+        run = NavigationRun(navigator, np.array([1.0, 0.9]), None, 30.0)
+        run.sense()
+        path = run._refuge()
+        assert path is not None and run.refuge_safe
+        return path[-1]
+
+    behind, ahead = refuge_end({"refuge_goal_loss_weight": 0.0}), refuge_end({})  # off, and the default
+    assert behind[1] > 1.6 and abs(behind[0] - 7.4) < 0.5, behind
+    assert ahead[1] > 1.6 and abs(ahead[0] - 4.2) < 0.5, ahead
+    with pytest.raises(ValueError, match="refuge_goal_loss_weight"):
+        NavigatorConfig(refuge_goal_loss_weight=-1.0)
 
 
 def test_config_and_recovery_registry():

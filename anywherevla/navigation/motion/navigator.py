@@ -13,7 +13,8 @@ Each control cycle (0.1 s on ``robot.clock``):
 2. the costmap is rebuilt from the grids; people and other moving obstacles tracked in the LiDAR
    scans (:mod:`.moving_obstacles`) add their keep-outs, timed: a cell is lethal only where the robot
    would not be through it well before the obstacle gets there (walking on, or back from a wall);
-   a robot caught in an obstacle's way with no such way out steps aside to a refuge it reaches in time;
+   a robot caught in an obstacle's way with no such way out steps aside to a refuge it reaches in time,
+   preferring one that gives up little of the way to its goal;
 3. replan every ``replan_period_s``, and at once when the path ahead crosses the lethal zone;
 4. the follower turns pose + path into ``robot.send_base_velocity(v, w)``;
 5. no progress for ``stuck_timeout_s``: a recovery (back off, rotate: chosen by name in the config),
@@ -152,6 +153,10 @@ class NavigatorConfig:
     # costs this many metres of path more: a doorway or a room beside the corridor is better.
     refuge_comfort_m: float = 0.3
     refuge_uncomfortable_penalty_m: float = 3.0
+    # A refuge farther from the goal than the robot is now (path length on the costmap without keep-outs)
+    # costs this many metres more per metre it gives up: of two refuges, the one ahead on the way keeps the
+    # ground won (a doorway beside a corridor the robot must pass a walker in, rather than the one behind)
+    refuge_goal_loss_weight: float = 1.0
     # A refuge the robot stalls short of (stuck_timeout_s without progress) is given up, and with it the
     # cells this close to it, for the rest of the navigation
     refuge_failed_radius_m: float = 0.3
@@ -200,6 +205,10 @@ class NavigatorConfig:
             raise ValueError(
                 "NavigatorConfig.walker_guard_half_angle_deg must be degrees in [0, 180], "
                 f"got {self.walker_guard_half_angle_deg!r}"
+            )
+        if not (math.isfinite(self.refuge_goal_loss_weight) and self.refuge_goal_loss_weight >= 0):
+            raise ValueError(
+                f"NavigatorConfig.refuge_goal_loss_weight must be a number >= 0, got {self.refuge_goal_loss_weight!r}"
             )
         if not (math.isfinite(self.refuge_failed_radius_m) and self.refuge_failed_radius_m >= 0):
             raise ValueError(
@@ -792,7 +801,7 @@ class NavigationRun:
     def _refuge(self) -> np.ndarray | None:
         """The path to a refuge: one no obstacle's way will cross, reached in time
         (:meth:`_safe_refuge`); failing that the nearest cell outside every keep-out (cells toward the
-        obstacle cost more, and those across its way more still)."""
+        obstacle cost more, those across its way more still, and those farther from the goal more too)."""
         path = self._safe_refuge()
         self.refuge_safe = path is not None
         if path is not None:
@@ -817,6 +826,9 @@ class NavigationRun:
                 side = float(k.across(here))
                 if abs(side) > c.refuge_margin_m:  # and crossing in front of it worse still
                     penalty += np.where(np.sign(k.across(xy)) != np.sign(side), c.refuge_cross_penalty_m, 0.0)
+        loss = self._goal_loss()
+        if loss is not None:
+            penalty += loss[rows, cols]
         best = int(np.argmin(score[rows, cols] + penalty))
         plan = field_.path_to(xy[best])
         return plan.path if plan else None
@@ -825,7 +837,8 @@ class NavigationRun:
         """The path to the cheapest cell that no obstacle walking on along its line will come within its
         keep-out radius (+ ``refuge_margin_m``) of, on a way whose every cell the robot reaches before
         the obstacle does (:meth:`_too_late`, with ``refuge_time_margin_s`` to spare); None when there is
-        none within ``refuge_max_cost_m``."""
+        none within ``refuge_max_cost_m``. Cheapest: path length, plus the penalties for a refuge close
+        beside an obstacle's way and for one farther from the goal (:meth:`_goal_loss`)."""
         c = self.config
         costmap = self.static_costmap
         late, field_ = self._too_late(self.deadlines, c.refuge_time_margin_s, passes=4)
@@ -839,9 +852,27 @@ class NavigationRun:
         if not ok.any():
             return None
         score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_uncomfortable_penalty_m), np.inf)
+        loss = self._goal_loss()
+        if loss is not None:
+            score += loss
         best = np.unravel_index(int(np.argmin(score)), score.shape)
         plan = field_.path_to(costmap.cell_to_world(np.array(best)))
         return plan.path if plan else None
+
+    def _goal_loss(self) -> np.ndarray | None:
+        """Per static-costmap cell: ``refuge_goal_loss_weight`` times how much farther from the goal (path
+        length without keep-outs) a refuge there is than the robot's cell; None when the weight is 0 or the
+        goal or the robot is off the goal's distance field."""
+        weight = self.config.refuge_goal_loss_weight
+        if weight <= 0:
+            return None
+        field_ = self.navigator.timing_planner.distance_field(self.static_costmap, self.goal_xy)
+        if not field_.ok:
+            return None
+        here = self.static_costmap.world_to_cell(np.array([self.pose.x, self.pose.y]))
+        if not self.static_costmap.contains_cell(here) or not np.isfinite(field_.costs[here[0], here[1]]):
+            return None
+        return weight * np.maximum(field_.costs - field_.costs[here[0], here[1]], 0.0)
 
     def _timed_keep_out(self) -> np.ndarray | None:
         """The keep-out cells lethal for planning: all of them, or with ``timed_keep_out_passes`` those of

@@ -802,7 +802,8 @@ class NavigationRun:
         """The path to a refuge: one no obstacle's way will cross, reached in time
         (:meth:`_safe_refuge`); failing that the nearest cell outside every keep-out (cells toward the
         obstacle cost more, those across its way more still, and those farther from the goal more too)."""
-        path = self._safe_refuge()
+        loss = self._goal_loss()  # one distance field from the goal serves both searches
+        path = self._safe_refuge(loss)
         self.refuge_safe = path is not None
         if path is not None:
             return path
@@ -826,19 +827,18 @@ class NavigationRun:
                 side = float(k.across(here))
                 if abs(side) > c.refuge_margin_m:  # and crossing in front of it worse still
                     penalty += np.where(np.sign(k.across(xy)) != np.sign(side), c.refuge_cross_penalty_m, 0.0)
-        loss = self._goal_loss()
         if loss is not None:
             penalty += loss[rows, cols]
         best = int(np.argmin(score[rows, cols] + penalty))
         plan = field_.path_to(xy[best])
         return plan.path if plan else None
 
-    def _safe_refuge(self) -> np.ndarray | None:
+    def _safe_refuge(self, loss: np.ndarray | None = None) -> np.ndarray | None:
         """The path to the cheapest cell that no obstacle walking on along its line will come within its
         keep-out radius (+ ``refuge_margin_m``) of, on a way whose every cell the robot reaches before
         the obstacle does (:meth:`_too_late`, with ``refuge_time_margin_s`` to spare); None when there is
         none within ``refuge_max_cost_m``. Cheapest: path length, plus the penalties for a refuge close
-        beside an obstacle's way and for one farther from the goal (:meth:`_goal_loss`)."""
+        beside an obstacle's way and ``loss``, for one farther from the goal (:meth:`_goal_loss`)."""
         c = self.config
         costmap = self.static_costmap
         late, field_ = self._too_late(self.deadlines, c.refuge_time_margin_s, passes=4)
@@ -852,7 +852,6 @@ class NavigationRun:
         if not ok.any():
             return None
         score = np.where(ok, costs + np.where(comfortable, 0.0, c.refuge_uncomfortable_penalty_m), np.inf)
-        loss = self._goal_loss()
         if loss is not None:
             score += loss
         best = np.unravel_index(int(np.argmin(score)), score.shape)

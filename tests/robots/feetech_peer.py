@@ -2,9 +2,11 @@
 
 Good enough for LeRobot's ``FeetechMotorsBus``: PING, READ, WRITE, SYNC_READ and SYNC_WRITE on a
 per-servo control table (the addresses of LeRobot's STS/SMS table), little-endian words, sign-magnitude
-speeds and homing offset, checksums checked (a bad packet gets no answer, as on the real bus). The
-servos move: in position mode (0) toward their goal at ``position_speed_steps_s``, in velocity mode (1)
-at their goal velocity, only while torque is on; with torque off the goal position follows the horn.
+speeds and homing offset, checksums checked (a bad packet gets no answer, as on the real bus). A test
+can make the sync-read replies come late: each is held back until the next sync read arrives, the way a
+servo that answers after the bus's time-out is heard by the next request. The servos move: in position
+mode (0) toward their goal at ``position_speed_steps_s``, in velocity mode (1) at their goal velocity,
+only while torque is on; with torque off the goal position follows the horn.
 """
 
 from __future__ import annotations
@@ -142,7 +144,8 @@ class FeetechBus:
 
     def query(self, what: str, *args):
         """("velocity", id) | ("word", id, address) | ("byte", id, address) | ("set_word", id, address, value)
-        | ("set_position", id, steps) | ("position", id): the horn's true angle, unwrapped steps | ("bad_packets",)."""
+        | ("set_position", id, steps) | ("position", id): the horn's true angle, unwrapped steps | ("bad_packets",)
+        | ("late_sync_reads", on): while on, each sync-read reply is sent when the next sync read comes."""
         self._conn.send((what, *args))
         return self._conn.recv()
 
@@ -154,6 +157,8 @@ class FeetechBus:
         _answer_promptly()
         self.servos = {i: Servo(i, self._initial_positions.get(i, 2048)) for i in self.ids}
         self.bad_packets = 0
+        self._late_sync_reads = False
+        self._held_reply = b""
         self._buffer = bytearray()
         while True:
             ready, _, _ = select.select([self._master, conn], [], [], 0.05)
@@ -192,6 +197,9 @@ class FeetechBus:
             return servo.position
         if what == "bad_packets":
             return self.bad_packets
+        if what == "late_sync_reads":
+            self._late_sync_reads = bool(request[1])
+            return None
         raise ValueError(f"unknown query {request}")
 
     def _packets(self):
@@ -226,11 +234,16 @@ class FeetechBus:
             return b""
         if instruction == SYNC_READ:
             address, size = params[0], params[1]
-            return b"".join(
+            reply = b"".join(
                 status_packet(i, bytes(self.servos[i].memory[address : address + size]))
                 for i in params[2:]
                 if i in self.servos
             )
+            if self._late_sync_reads:
+                reply, self._held_reply = self._held_reply, reply
+            else:
+                reply, self._held_reply = self._held_reply + reply, b""
+            return reply
         servo = self.servos.get(servo_id)
         if servo is None:
             return b""

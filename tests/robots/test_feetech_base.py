@@ -49,12 +49,11 @@ def test_drives_and_integrates_odometry(rig):
     base_checks.check_drives_and_integrates_odometry(driver, wheel_speeds(peer))
 
 
-def test_odometry_survives_the_encoder_wrapping(rig):
-    driver, peer, _ = rig
+def check_odometry_follows_the_horns(driver, peer, while_driving=None):
+    """0.3 m/s is 3.5 rad/s: the 4096-step position register wraps more than once in 2.5 s. The
+    odometry must follow the horns' true rotation (the peer's unwrapped angle), wraps and all.
+    Both are compared at rest: a pose read while driving is up to a control period old."""
 
-    # 0.3 m/s is 3.5 rad/s: the 4096-step position register wraps more than once in 2.5 s. The
-    # odometry must follow the horns' true rotation (the peer's unwrapped angle), wraps and all.
-    # Both are compared at rest: a pose read while driving is up to a control period old.
     def settle():
         driver.stop()
         base_checks.wait_until(lambda: peer.velocity(RIGHT) == 0.0, 0.5)
@@ -63,11 +62,33 @@ def test_odometry_survives_the_encoder_wrapping(rig):
     base_checks.drive(driver, 0.3, 0.0, 0.4)
     settle()
     x0, horn0 = driver.pose.x, peer.query("position", RIGHT)
+    if while_driving is not None:
+        while_driving(True)
     base_checks.drive(driver, 0.3, 0.0, 2.5)
+    if while_driving is not None:
+        while_driving(False)
     settle()
     turned_rad = (peer.query("position", RIGHT) - horn0) * 2 * math.pi / 4096
     assert turned_rad > 2 * math.pi, "the register did not wrap: the test proves nothing"
     assert abs((driver.pose.x - x0) - turned_rad * driver.config.wheel_radius_m) < 0.01
+
+
+def test_odometry_survives_the_encoder_wrapping(rig):
+    driver, peer, _ = rig
+    check_odometry_follows_the_horns(driver, peer)
+
+
+def test_odometry_survives_replies_that_come_after_the_time_out(rig):
+    # Every encoder reply is heard by the request after its own. Were position and velocity read
+    # apart, positions would be read as velocities and velocities as positions for the whole drive.
+    driver, peer, _ = rig
+    check_odometry_follows_the_horns(driver, peer, lambda on: peer.query("late_sync_reads", on))
+    assert driver.link_ok
+
+
+def test_a_wheel_servo_model_that_is_not_a_feetech_one_is_refused_at_load():
+    with pytest.raises(ValueError, match="not a Feetech model"):
+        FeetechBaseConfig(motor_model="xl430-w250")
 
 
 def test_watchdog_stops_the_wheels(rig):

@@ -17,6 +17,7 @@ import yaml
 from lerobot.cameras import CameraConfig
 from lerobot.cameras.opencv import OpenCVCameraConfig  # noqa: F401  (registers the `opencv` camera type)
 from lerobot.cameras.realsense import RealSenseCameraConfig
+from lerobot.motors.feetech.tables import MODEL_CONTROL_TABLE as FEETECH_CONTROL_TABLE
 from lerobot.robots import RobotConfig
 
 from anywherevla.robots.hermesbot_description import HermesBotGeometry
@@ -136,6 +137,17 @@ class FeetechBaseConfig(BaseDriverConfig):
         super().__post_init__()
         if self.right_id == self.left_id:
             raise ValueError(f"the two wheel servos need different ids, both are {self.left_id}")
+        table = FEETECH_CONTROL_TABLE.get(self.motor_model)
+        if table is None:
+            raise ValueError(
+                f"motor_model {self.motor_model!r} is not a Feetech model; one of {sorted(FEETECH_CONTROL_TABLE)}"
+            )
+        position, velocity = table.get("Present_Position"), table.get("Present_Velocity")
+        if position is None or velocity is None or position[1] != 2 or velocity != (position[0] + 2, 2):
+            raise ValueError(
+                f"motor_model {self.motor_model!r} does not keep Present_Position and Present_Velocity as two"
+                " adjacent words; the wheel driver reads both in one block, as on an STS or SMS servo"
+            )
 
 
 # ----- LiDAR ----------------------------------------------------------------------------------------

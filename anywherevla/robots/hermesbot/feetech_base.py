@@ -2,6 +2,12 @@
 
 Velocities are in encoder steps per second (``steps_per_rev`` a revolution); the position register
 wraps every revolution, so the driver unwraps it into a wheel angle.
+
+Position and velocity are read in one sync read of the four bytes they occupy side by side. The SDK
+matches a reply to its request by servo id only, so a reply that comes in after its time-out is taken
+as the answer to the next request: with two reads per cycle, a late position reply would be read as a
+velocity and a velocity as a position, and the odometry would lose whole wheel turns. A late reply to
+the one block is only a period old.
 """
 
 from __future__ import annotations
@@ -12,6 +18,7 @@ import numpy as np
 import serial
 from lerobot.motors import Motor, MotorNormMode
 from lerobot.motors.feetech import FeetechMotorsBus, OperatingMode
+from lerobot.motors.motors_bus import get_address
 
 from anywherevla.robots.hermesbot.base import BaseDriver, BaseLinkError, WheelState
 from anywherevla.robots.hermesbot.config_hermesbot import FeetechBaseConfig
@@ -32,6 +39,8 @@ class FeetechBase(BaseDriver):
         self._steps_per_rad = config.steps_per_rev / (2 * math.pi)
         self._last_steps: np.ndarray | None = None
         self._angle_rad = np.zeros(2)
+        # Present_Position and Present_Velocity, two adjacent words (checked when the config loads).
+        self._state_addr, _ = get_address(FeetechMotorsBus.model_ctrl_table, config.motor_model, "Present_Position")
 
     def _make_bus(self) -> FeetechMotorsBus:
         c = self.config
@@ -79,17 +88,24 @@ class FeetechBase(BaseDriver):
     def _read_wheels(self) -> WheelState:
         if self.bus is None:
             raise BaseLinkError(f"wheel servo bus {self.config.port} is closed")
+        ids = [self.bus.motors[w].id for w in WHEELS]
         try:
-            n = self.config.num_retries
-            position = self.bus.sync_read("Present_Position", list(WHEELS), normalize=False, num_retry=n)
-            velocity = self.bus.sync_read("Present_Velocity", list(WHEELS), normalize=False, num_retry=n)
+            block, _ = self.bus._sync_read(
+                self._state_addr,
+                4,
+                ids,
+                num_retry=self.config.num_retries,
+                err_msg=f"Failed to sync read the wheel state on {ids=}.",
+            )
         except _BUS_ERRORS as e:
             raise BaseLinkError(f"reading the wheel encoders on {self.config.port} failed: {e}") from e
-        steps = np.array([position[w] for w in WHEELS], dtype=float)
+        position = self.bus._decode_sign("Present_Position", {i: block[i] & 0xFFFF for i in ids})
+        velocity = self.bus._decode_sign("Present_Velocity", {i: block[i] >> 16 for i in ids})
+        steps = np.array([position[i] for i in ids], dtype=float)
         if self._last_steps is not None:
             half = self.config.steps_per_rev / 2
             delta = (steps - self._last_steps + half) % self.config.steps_per_rev - half
             self._angle_rad += delta / self._steps_per_rad * self._signs
         self._last_steps = steps
-        speed = np.array([velocity[w] for w in WHEELS], dtype=float) / self._steps_per_rad * self._signs
+        speed = np.array([velocity[i] for i in ids], dtype=float) / self._steps_per_rad * self._signs
         return WheelState(self._angle_rad.copy(), speed)

@@ -177,13 +177,15 @@ def test_timeout_and_a_goal_that_becomes_lethal():
     assert result.time_s < 2.0 + NavigatorConfig().planning_patience_s + 1.5
 
 
-def _run_with_a_walker(config: NavigatorConfig, keep_out: KeepOut, pose=(6.0, 0.6, math.pi / 2)) -> NavigationRun:
-    """One sensed cycle of a navigation in a 12 m x 3 m room, robot at ``pose`` (default (6, 0.6) facing +y),
-    with the tracker replaced by one walker's keep-out."""
+def _run_with_a_walker(
+    config: NavigatorConfig, keep_out: KeepOut, pose=(6.0, 0.6, math.pi / 2), goal=(6.0, 2.6)
+) -> NavigationRun:
+    """One sensed cycle of a navigation to ``goal`` in a 12 m x 3 m room, robot at ``pose`` (default (6, 0.6)
+    facing +y), with the tracker replaced by one walker's keep-out."""
     robot = _KinematicRobot(pose=pose)
     navigator = Navigator(robot, _FixedMapper(robot, walled_room(12.0, 3.0)), config=config)
     navigator.track_moving_obstacles = lambda snapshot: [keep_out]
-    run = NavigationRun(navigator, np.array([6.0, 2.6]), None, 30.0)
+    run = NavigationRun(navigator, np.array(goal), None, 30.0)
     run.sense()
     return run
 
@@ -198,14 +200,36 @@ def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_i
     assert not lethal[cell(6.0, 1.2)]
     # the far side of the walker's line: the robot in 7.5 s, the walker in 6.6 s: kept out
     assert lethal[cell(6.0, 2.0)]
-    # just ahead of the walker: kept out
-    assert lethal[cell(2.0, 1.5)]
+    # its line 1 m to the robot's left: the walker there in 5 s, before the robot could get behind it
+    assert lethal[cell(5.0, 1.5)]
     # untimed, the whole keep-out is lethal
     untimed = _run_with_a_walker(NavigatorConfig(timed_keep_out_passes=0), walker)
     assert untimed.costmap.keep_out[cell(6.0, 1.2)]
     assert np.array_equal(
         untimed.costmap.keep_out, keep_out_mask([walker], untimed.static_costmap) & ~untimed.static_costmap.lethal
     )
+
+
+def test_timed_keep_out_lets_the_robot_follow_a_walker_until_it_comes_back():
+    # walking -x along y = 1.5 at 0.8 m/s from x = 10, the robot 1.2 m behind it facing the same way; the
+    # walker turns at the west wall (x = 0) and comes back along its line
+    walker = KeepOut(np.array([10.0, 1.5]), np.array([4.0, 1.5]), 0.55, 0.8, np.array([10.0, 1.5]), body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
+    assert run.keep_outs[0].turn_m == pytest.approx(9.8, abs=0.1)
+    lethal = run.costmap.keep_out
+    cell = lambda x, y: tuple(run.costmap.world_to_cell(np.array([x, y])))  # noqa: E731
+    # 2.2 m on: the walker has left it after 1.9 s, the robot is there in 7.3 s at the soonest, 11.5 s at the
+    # latest, and the walker is back in 22.6 s: open, and the robot plans through the walker's way to the goal
+    assert not lethal[cell(9.0, 1.5)] and not lethal[cell(8.0, 1.5)]
+    assert run.navigator.planner.plan(run.costmap, (11.2, 1.5), (8.0, 1.5))
+    # 9.2 m on: the walker comes back through it in 13.8 s, long before the robot gets there: kept out
+    assert lethal[cell(2.0, 1.5)]
+    # without following, the walker's way stays closed from the moment it gets there
+    closed = _run_with_a_walker(
+        NavigatorConfig(timed_keep_out_follow_margin_s=None), walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5)
+    )
+    assert closed.costmap.keep_out[cell(9.0, 1.5)]
+    assert not closed.navigator.planner.plan(closed.costmap, (11.2, 1.5), (8.0, 1.5))
 
 
 def test_back_off_does_not_back_into_a_person_standing_behind():

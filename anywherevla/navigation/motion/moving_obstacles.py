@@ -180,24 +180,37 @@ class KeepOut:
         first covers each point: 0 where it covers it now, inf where it never will (beside its line, or
         behind it, or past the wall). The line goes on past ``end`` (a refuge must stay clear after the
         horizon too) up to ``turn_m``; the points behind are covered on the way back."""
+        enter, _, back = self.passes(xy)
+        return np.minimum(enter, back)
+
+    def passes(self, xy) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(enter, leave, back): per point, the seconds at which the disc walking on first covers it and
+        leaves it again, and at which it covers it again on its way back from the wall (``turn_m``).
+        A point the disc will not pass on its way out has enter inf and leave -inf (behind the obstacle,
+        or beyond the wall); one it never covers has inf for enter and back. A standing obstacle covers
+        its disc now and for ever (enter 0, leave inf)."""
         xy = np.asarray(xy, dtype=np.float64)
         here = self.start if self.position is None else np.asarray(self.position, dtype=np.float64)
         rel = xy - here
         d = self.end - self.start
         n = float(np.hypot(*d))
+        never = np.full(rel.shape[:-1], np.inf)
         if n < 1e-9 or self.speed_mps <= 0:
-            return np.where(np.linalg.norm(rel, axis=-1) < self.radius_m, 0.0, np.inf)
+            covered = np.linalg.norm(rel, axis=-1) < self.radius_m
+            return np.where(covered, 0.0, np.inf), np.where(covered, np.inf, -np.inf), never
         u = d / n
         along = rel @ u
         across = rel @ np.array([-u[1], u[0]])
         half_chord = np.sqrt(np.maximum(self.radius_m**2 - across**2, 0.0))
         beside = np.abs(across) >= self.radius_m
-        ahead = (along + half_chord >= 0.0) & (along - half_chord <= self.turn_m)
-        out = np.where(ahead, np.maximum(along - half_chord, 0.0) / self.speed_mps, np.inf)
+        ahead = ~beside & (along + half_chord >= 0.0) & (along - half_chord <= self.turn_m)
+        enter = np.where(ahead, np.maximum(along - half_chord, 0.0) / self.speed_mps, np.inf)
+        leave = np.where(ahead, (along + half_chord) / self.speed_mps, -np.inf)
+        back = never
         if math.isfinite(self.turn_m):  # to the wall and back
             back = (self.turn_m + np.maximum(self.turn_m - (along + half_chord), 0.0)) / self.speed_mps
-            out = np.minimum(out, np.where(along - half_chord <= self.turn_m, back, np.inf))
-        return np.where(beside, np.inf, out)
+            back = np.where(~beside & (along - half_chord <= self.turn_m), back, np.inf)
+        return enter, leave, back
 
     def distance(self, xy) -> np.ndarray:
         """(..., 2) world points -> (...,) distance to the segment."""

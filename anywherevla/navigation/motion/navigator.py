@@ -146,6 +146,11 @@ class NavigatorConfig:
     timed_keep_out_margin_s: float = 2.0
     timed_keep_out_horizon_s: float = 15.0
     timed_keep_out_passes: int = 2
+    # A cell the obstacle walks through is open again to a robot that gets there at least this long after
+    # the obstacle's keep-out has left it (arriving at the follower's top speed, straight there) and the
+    # margin before it comes back from the wall: the robot may follow a walker, not meet it. None: a cell
+    # stays lethal from the moment the obstacle gets there.
+    timed_keep_out_follow_margin_s: float | None = 1.0
     # Time-aware refuge: a cell no obstacle's line will cross, reached before the obstacle reaches any
     # cell on the way, with this much time to spare.
     refuge_time_margin_s: float = 1.0
@@ -198,6 +203,12 @@ class NavigatorConfig:
         if self.timed_keep_out_passes < 0:
             raise ValueError(
                 f"NavigatorConfig.timed_keep_out_passes must be >= 0 (0: no timing), got {self.timed_keep_out_passes!r}"
+            )
+        follow = self.timed_keep_out_follow_margin_s
+        if follow is not None and not (math.isfinite(follow) and follow >= 0):
+            raise ValueError(
+                "NavigatorConfig.timed_keep_out_follow_margin_s must be seconds >= 0 or None (never follow), "
+                f"got {follow!r}"
             )
         if not (math.isfinite(self.walker_guard_m) and self.walker_guard_m >= 0):
             raise ValueError(f"NavigatorConfig.walker_guard_m must be metres >= 0, got {self.walker_guard_m!r}")
@@ -877,20 +888,36 @@ class NavigationRun:
         """The keep-out cells lethal for planning: all of them, or with ``timed_keep_out_passes`` those of
         the keep-outs and of what the obstacles cover within ``timed_keep_out_horizon_s`` (walking on, and
         back from a wall) that the robot would reach less than ``timed_keep_out_margin_s`` before the
-        obstacle does (:meth:`_too_late`)."""
+        obstacle does, and, with ``timed_keep_out_follow_margin_s``, not after it has passed and before
+        it comes back (:meth:`_too_late`)."""
         mask = keep_out_mask(self.keep_outs, self.static_costmap)
         c = self.config
         if mask is None or c.timed_keep_out_passes <= 0:
             return mask
         mask |= self.deadlines <= c.timed_keep_out_horizon_s
         deadlines = np.where(mask, self.deadlines, np.inf)
-        late, field_ = self._too_late(deadlines, c.timed_keep_out_margin_s, passes=c.timed_keep_out_passes)
+        windows = None
+        if c.timed_keep_out_follow_margin_s is not None:
+            xy = cell_centres(self.static_costmap)
+            windows = []
+            for k in self.keep_outs:
+                enter, leave, back = k.passes(xy)
+                windows.append((np.where(mask, enter, np.inf), leave, np.where(mask, back, np.inf)))
+        late, field_ = self._too_late(deadlines, c.timed_keep_out_margin_s, c.timed_keep_out_passes, windows)
         return mask if field_ is None else mask & late
 
-    def _too_late(self, deadlines: np.ndarray, margin_s: float, passes: int) -> tuple[np.ndarray, DistanceField | None]:
+    def _too_late(
+        self, deadlines: np.ndarray, margin_s: float, passes: int, windows: list[tuple] | None = None
+    ) -> tuple[np.ndarray, DistanceField | None]:
         """The cells of the static costmap the robot would reach later than ``margin_s`` before their
         ``deadlines`` (seconds until an obstacle covers them), and the distance field that avoids them
         (None when the robot's cell is off the map).
+
+        With ``windows`` (per obstacle, per cell: when it enters, leaves and comes back, :meth:`KeepOut.passes`,
+        in place of the deadlines), a cell is also open to a robot that gets there, at the earliest,
+        ``timed_keep_out_follow_margin_s`` after the obstacle has left it, and, at the latest, ``margin_s``
+        before it comes back: behind a walker. The earliest arrival is the straight line at the follower's
+        top speed, with no reaction and no turn.
 
         Arrival: ``timing_reaction_s``, the turn toward the cell at ``timing_turn_speed_radps`` (forward or
         backward, :meth:`evade` reverses), then the cheapest way at ``timing_speed_mps``. Dijkstra with
@@ -905,6 +932,7 @@ class NavigationRun:
         to_cells = cell_centres(costmap) - here
         off = np.abs(angle_wrap(np.arctan2(to_cells[..., 1], to_cells[..., 0]) - self.pose.yaw))
         turn_s = np.minimum(off, math.pi - off) / c.timing_turn_speed_radps
+        earliest = np.hypot(to_cells[..., 0], to_cells[..., 1]) / c.follower.max_linear_speed_mps
         planner = self.navigator.timing_planner
         late = np.zeros(costmap.shape, dtype=bool)
         for _ in range(passes):
@@ -912,7 +940,14 @@ class NavigationRun:
             if not field_.ok:
                 return late, None
             arrival = c.timing_reaction_s + turn_s + field_.costs / c.timing_speed_mps
-            now_late = late | (np.isfinite(arrival) & (arrival > deadlines - margin_s))
+            if windows is None:
+                unsafe = arrival > deadlines - margin_s
+            else:
+                unsafe = np.zeros(costmap.shape, dtype=bool)
+                for enter, leave, back in windows:
+                    behind = (earliest > leave + c.timed_keep_out_follow_margin_s) & (arrival < back - margin_s)
+                    unsafe |= (arrival > np.minimum(enter, back) - margin_s) & ~behind
+            now_late = late | (np.isfinite(arrival) & unsafe)
             if costmap.contains_cell(root):
                 now_late[root[0], root[1]] = False
             if np.array_equal(now_late, late):

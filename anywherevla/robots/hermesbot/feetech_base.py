@@ -90,6 +90,8 @@ class FeetechBase(BaseDriver):
             raise BaseLinkError(f"wheel servo bus {self.config.port} is closed")
         ids = [self.bus.motors[w].id for w in WHEELS]
         try:
+            # The bus's public sync_read reads one register by name; its _sync_read takes an address and
+            # a length, here both words at once (the bus's own sign decoding follows).
             block, _ = self.bus._sync_read(
                 self._state_addr,
                 4,

@@ -200,6 +200,8 @@ def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_i
     assert not lethal[cell(6.0, 1.2)]
     # the far side of the walker's line: the robot in 7.5 s, the walker in 6.6 s: kept out
     assert lethal[cell(6.0, 2.0)]
+    # just ahead of the walker: kept out
+    assert lethal[cell(2.0, 1.5)]
     # its line 1 m to the robot's left: the walker there in 5 s, before the robot could get behind it
     assert lethal[cell(5.0, 1.5)]
     # untimed, the whole keep-out is lethal

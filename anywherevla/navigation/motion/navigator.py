@@ -933,7 +933,8 @@ class NavigationRun:
         to_cells = cell_centres(costmap) - here
         off = np.abs(angle_wrap(np.arctan2(to_cells[..., 1], to_cells[..., 0]) - self.pose.yaw))
         turn_s = np.minimum(off, math.pi - off) / c.timing_turn_speed_radps
-        earliest = np.hypot(to_cells[..., 0], to_cells[..., 1]) / c.follower.max_linear_speed_mps
+        if windows is not None:
+            earliest = np.hypot(to_cells[..., 0], to_cells[..., 1]) / c.follower.max_linear_speed_mps
         planner = self.navigator.timing_planner
         late = np.zeros(costmap.shape, dtype=bool)
         for _ in range(passes):

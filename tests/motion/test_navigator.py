@@ -304,6 +304,30 @@ def test_a_refuge_found_in_a_walkers_way_once_there_is_given_up_for_another():
     assert run.refuge_path is not None and not walker.contains(run.refuge_path[-1])
 
 
+def test_a_refuge_the_lethal_zone_grows_over_is_given_up_at_once():
+    """A wall's cells sharpen as the robot comes near (one more occupied cell is a few centimetres): a
+    refuge on the strip beside a corridor wall turned lethal under the robot driving there, the follower
+    stopped short of it (blocked) 0.43 m beside a person's line, and the person stopped for the robot. A
+    refuge the lethal zone has grown over is given up for another at once, not after stuck_timeout_s."""
+    walker = KeepOut(np.array([1.0, 1.5]), np.array([7.0, 1.5]), 0.53, 0.8, np.array([1.0, 1.5]), body_radius_m=0.2)
+    run = _run_with_a_walker(NavigatorConfig(), walker, pose=(6.0, 1.0, -math.pi / 2), goal=(6.0, 2.6))
+    end = np.array([6.0, 0.6])  # outside the keep-out (0.9 m from the line), 0.52 m from the wall's cells
+    assert not run.static_costmap.is_lethal(end) and not walker.contains(end)
+    run.refuge_path = np.array([[6.0, 1.0], [6.0, 0.8], end])
+    run.refuge_progress = (run.pose, run.now())
+    run.evade()
+    assert run.refuge_path is not None and np.allclose(run.refuge_path[-1], end)  # kept while it is free
+    grown = walled_room(12.0, 3.0)
+    grown[1:5, :] = OCCUPIED  # the wall's cells now reach y = 0.4: the refuge is in the lethal zone
+    run.navigator.mapper.snap = snapshot(grown)
+    run.sense()
+    assert run.static_costmap.is_lethal(end)
+    run.evade()
+    assert run.refuge_path is not None
+    new_end = run.refuge_path[-1]
+    assert not run.static_costmap.is_lethal(new_end) and not walker.contains(new_end), new_end
+
+
 def test_of_two_refuges_in_time_the_one_ahead_on_the_way_is_taken_with_the_goal_loss_weight():
     """A 1.8 m corridor (no room beside a walker on its middle) with two alcoves off it; the robot drives
     west to (1, 0.9) and a person comes up behind it, faster. Both alcoves are reached in time; the one

@@ -801,8 +801,14 @@ class NavigationRun:
         return ok
 
     def _refuge_unsafe(self) -> bool:
+        """Whether the refuge is no place to stand any more: a keep-out covers it (by more than the
+        hysteresis), an obstacle's way now crosses it (one chosen clear of them), or the static map's
+        lethal zone has grown over it (a wall's cells sharpen as the robot comes near: the follower stops
+        short, blocked, where it stands in the walker's way)."""
         c = self.config
         end = self.refuge_path[-1]
+        if bool(self.static_costmap.is_lethal(end)):
+            return True
         if any(bool(k.contains(end, -c.refuge_hysteresis_m)) for k in self.keep_outs):
             return True
         if self.refuge_safe:  # chosen clear of every obstacle's way: is it still?

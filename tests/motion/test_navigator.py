@@ -129,6 +129,22 @@ def test_goal_tuple_without_yaw_and_immediate_failures():
         navigator.navigate_to((2.0, 2.0), timeout_s=0.0)
 
 
+def test_a_person_standing_in_the_door_at_the_start_of_the_next_goal_is_waited_for_then_passed():
+    """The goal before was reached (the follower latched "position reached"); the next navigation's first
+    plan fails for a person standing in the door, and the robot must keep replanning and go once the
+    person has gone. With the latch left over, no replan was made and the robot stood until the time-out
+    (the corridor-crossing benchmark: 120 s twice, 0 replans)."""
+    robot = _KinematicRobot((1.0, 1.0, 0.0))
+    navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()))
+    assert navigator.navigate_to((2.0, 2.45), timeout_s=60).success
+    gone_s = robot.clock.now() + 5.0
+    person = KeepOut(np.array([4.3, 2.45]), np.array([4.3, 2.45]), 0.5, 0.0, body_radius_m=0.2)
+    navigator.track_moving_obstacles = lambda snapshot: [person] if robot.clock.now() < gone_s else []
+    result = navigator.navigate_to((6.0, 2.45), timeout_s=60)
+    assert result.success, result
+    assert result.time_s > 5.0 and result.replans >= 1, result  # it waited, then planned again
+
+
 def test_replans_round_an_obstacle_that_appears_on_the_path():
     robot = _KinematicRobot((1.0, 2.5, 0.0))
     later = walled_room(8.0, 5.0)

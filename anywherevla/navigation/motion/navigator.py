@@ -606,6 +606,9 @@ class NavigationRun:
 
     def execute(self) -> str:
         c = self.config
+        # a new goal: the follower's latch from the last one ("position reached, turning to the yaw") would
+        # hold off every replan while the first one fails for a walker, and the robot would stand till timeout
+        self.navigator.follower.reset()
         self.sense()
         while not self.costmap.known.any() and self.now() - self.t0 < c.map_wait_s:
             self.tick()
@@ -632,6 +635,7 @@ class NavigationRun:
                 continue
             if self.refuge_path is not None:  # the obstacle has passed: back to the goal
                 self.refuge_path = None
+                follower.reset()  # not "reached" (the refuge) while a replan to the goal fails
                 if not self.replan():
                     failing_since = None if self.last_failure == MOVING_OBSTACLE else self.now()
             since_plan = self.now() - self.last_plan_s

@@ -145,6 +145,28 @@ def test_a_person_standing_in_the_door_at_the_start_of_the_next_goal_is_waited_f
     assert result.time_s > 5.0 and result.replans >= 1, result  # it waited, then planned again
 
 
+def test_after_an_evasion_a_person_in_the_door_is_waited_for_then_passed():
+    """The same latch, left by a refuge reached: the walker is gone, the replan back to the goal fails for
+    a person standing in the door, and the robot must keep replanning until the person has gone."""
+    robot = _KinematicRobot((2.0, 2.45, 0.0))
+    navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()))
+    walker = KeepOut(np.array([0.4, 2.45]), np.array([6.4, 2.45]), 0.55, 0.8, np.array([0.4, 2.45]), body_radius_m=0.2)
+    person = KeepOut(np.array([4.3, 2.45]), np.array([4.3, 2.45]), 0.5, 0.0, body_radius_m=0.2)
+    refuge_reached = []
+
+    def tracked(snapshot):
+        now = robot.clock.now()
+        if now < 10.0:
+            refuge_reached.append(navigator.follower.position_reached)
+            return [walker]
+        return [person] if now < 15.0 else []
+
+    navigator.track_moving_obstacles = tracked
+    result = navigator.navigate_to((6.0, 2.45), timeout_s=60)
+    assert result.evasions >= 1 and refuge_reached[-1], result  # it stood at its refuge when the walker went
+    assert result.success and result.time_s > 15.0, result
+
+
 def test_replans_round_an_obstacle_that_appears_on_the_path():
     robot = _KinematicRobot((1.0, 2.5, 0.0))
     later = walled_room(8.0, 5.0)

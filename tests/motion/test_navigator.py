@@ -254,7 +254,8 @@ def test_timed_keep_out_lets_the_robot_follow_a_walker_until_it_comes_back():
     # walking -x along y = 1.5 at 0.8 m/s from x = 10, the robot 1.2 m behind it facing the same way; the
     # walker turns at the west wall (x = 0) and comes back along its line
     walker = KeepOut(np.array([10.0, 1.5]), np.array([4.0, 1.5]), 0.55, 0.8, np.array([10.0, 1.5]), body_radius_m=0.2)
-    following = NavigatorConfig(timed_keep_out_follow_margin_s=1.0)
+    following = NavigatorConfig()
+    assert following.timed_keep_out_follow_margin_s == 1.0  # the default
     run = _run_with_a_walker(following, walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
     assert run.keep_outs[0].turn_m == pytest.approx(9.8, abs=0.1)
     lethal = run.costmap.keep_out
@@ -265,8 +266,9 @@ def test_timed_keep_out_lets_the_robot_follow_a_walker_until_it_comes_back():
     assert run.navigator.planner.plan(run.costmap, (11.2, 1.5), (8.0, 1.5))
     # 9.2 m on: the walker comes back through it in 13.8 s, long before the robot gets there: kept out
     assert lethal[cell(2.0, 1.5)]
-    # without following (the default), the walker's way stays closed from the moment it gets there
-    closed = _run_with_a_walker(NavigatorConfig(), walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
+    # without following, the walker's way stays closed from the moment it gets there
+    never = NavigatorConfig(timed_keep_out_follow_margin_s=None)
+    closed = _run_with_a_walker(never, walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
     assert closed.costmap.keep_out[cell(9.0, 1.5)]
     assert not closed.navigator.planner.plan(closed.costmap, (11.2, 1.5), (8.0, 1.5))
 

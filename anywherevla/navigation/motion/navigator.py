@@ -146,12 +146,11 @@ class NavigatorConfig:
     timed_keep_out_margin_s: float = 2.0
     timed_keep_out_horizon_s: float = 15.0
     timed_keep_out_passes: int = 2
-    # Following a walker (off by default): a cell the obstacle walks through is open again to a robot that
-    # gets there at least this long after the obstacle's keep-out has left it (arriving at the follower's
-    # top speed, straight there) and the margin before it comes back from the wall. None: a cell stays
-    # lethal from the moment the obstacle gets there. With 1 s, the corridor-crossing benchmark (delay 8 s)
-    # had 49 contact steps that it does not have without (README).
-    timed_keep_out_follow_margin_s: float | None = None
+    # Following a walker: a cell the obstacle walks through is open again to a robot that gets there at
+    # least this long after the obstacle's keep-out has left it (arriving at the follower's top speed,
+    # straight there) and the margin before it comes back from the wall. None: a cell stays lethal from the
+    # moment the obstacle gets there (the robot waits for the walker to come back and pass).
+    timed_keep_out_follow_margin_s: float | None = 1.0
     # Time-aware refuge: a cell no obstacle's line will cross, reached before the obstacle reaches any
     # cell on the way, with this much time to spare.
     refuge_time_margin_s: float = 1.0

@@ -126,6 +126,27 @@ def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
         MovingObstacleConfig(paused_memory_s=-1.0)
 
 
+def test_a_person_standing_where_the_grid_marks_it_occupied_stays_a_track():
+    """The grid marks a standing person's cells occupied scan after scan; were those scans to count toward
+    the static-structure test, the person's own returns would soon be judged structure and its track lost
+    (in `lab`, a person creeping after the robot lost its track 0.6 m from it while still walking, and the
+    robot stood blocked, with no keep-out, until a recovery). The cells under a track do not count."""
+    tracker = MovingObstacleTracker(MovingObstacleConfig(), robot_radius_m=0.28)
+    robot = np.array([4.0, 2.0])
+    for seq in range(80):  # 1.5 s toward the robot at 0.8 m/s, then 6.5 s standing 1 m short of it
+        person = np.array([1.8 + 0.08 * min(seq, 15), 2.0])
+        occupancy = walled_room(*ROOM)
+        rows, cols = np.mgrid[0 : occupancy.shape[0], 0 : occupancy.shape[1]]
+        under = np.hypot((cols + 0.5) * RES - person[0], (rows + 0.5) * RES - person[1]) <= 0.2
+        occupancy[under] = OCCUPIED  # what the mapper holds where the person stands
+        points = np.concatenate([_wall_points(robot), _body_points(person, 0.2, robot)])
+        tracker.update(_scan(points, robot, seq), _pose_matrix(robot), snapshot(occupancy))
+    assert len(tracker.tracks) == 1, tracker.tracks
+    assert np.linalg.norm(tracker.tracks[0].position - person) < 0.1
+    ways = tracker.keep_outs()  # and it keeps the way it walked (it stopped 6.5 s ago), through the robot
+    assert ways and all(k.speed_mps > 0.5 and k.contains(robot) for k in ways), ways
+
+
 def test_a_walker_that_stops_close_to_the_robot_is_taken_to_wait_for_it():
     """A person stops for a robot in its way. Picked up again just before it stopped, its track has walked
     too little for a line fit, and the short window's direction is 60 degrees off the robot: that way

@@ -290,7 +290,23 @@ class MovingObstacleTracker:
             self._origin = origin
         observed = snapshot.occupancy != UNKNOWN
         self._observed += observed
-        self._occupied += snapshot.occupancy == OCCUPIED
+        occupied = snapshot.occupancy == OCCUPIED
+        if self.tracks:  # a tracked obstacle's own cells do not teach the static test
+            res = self._resolution
+            h, w = occupied.shape
+            for tr in self.tracks:
+                reach = tr.radius_m + self.config.trail_margin_m
+                lo = np.floor((tr.position[::-1] - reach) / res).astype(np.int64) - self._origin
+                hi = np.floor((tr.position[::-1] + reach) / res).astype(np.int64) - self._origin + 1
+                r0, c0 = max(lo[0], 0), max(lo[1], 0)
+                r1, c1 = min(hi[0], h), min(hi[1], w)
+                if r0 >= r1 or c0 >= c1:
+                    continue
+                rr, cc = np.mgrid[r0:r1, c0:c1]
+                centres = (np.stack([cc, rr], axis=-1) + self._origin[::-1] + 0.5) * res
+                near = np.hypot(*(centres - tr.position).transpose(2, 0, 1)) <= reach
+                occupied[r0:r1, c0:c1] &= ~near
+        self._occupied += occupied
 
     def _may_move(self, xy: np.ndarray) -> np.ndarray:
         """Points on cells that are not static structure, nor within ``static_margin_cells`` of any."""

@@ -291,21 +291,16 @@ class MovingObstacleTracker:
         observed = snapshot.occupancy != UNKNOWN
         self._observed += observed
         occupied = snapshot.occupancy == OCCUPIED
-        if self.tracks:  # a tracked obstacle's own cells do not teach the static test
-            res = self._resolution
-            h, w = occupied.shape
-            for tr in self.tracks:
-                reach = tr.radius_m + self.config.trail_margin_m
-                lo = np.floor((tr.position[::-1] - reach) / res).astype(np.int64) - self._origin
-                hi = np.floor((tr.position[::-1] + reach) / res).astype(np.int64) - self._origin + 1
-                r0, c0 = max(lo[0], 0), max(lo[1], 0)
-                r1, c1 = min(hi[0], h), min(hi[1], w)
-                if r0 >= r1 or c0 >= c1:
-                    continue
-                rr, cc = np.mgrid[r0:r1, c0:c1]
-                centres = (np.stack([cc, rr], axis=-1) + self._origin[::-1] + 0.5) * res
-                near = np.hypot(*(centres - tr.position).transpose(2, 0, 1)) <= reach
-                occupied[r0:r1, c0:c1] &= ~near
+        for tr in self.tracks:  # a tracked obstacle's own cells do not teach the static test
+            reach = tr.radius_m + self.config.trail_margin_m
+            lo = snapshot.world_to_cell(tr.position - reach)
+            hi = snapshot.world_to_cell(tr.position + reach)
+            r0, c0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+            r1, c1 = min(int(hi[0]) + 1, occupied.shape[0]), min(int(hi[1]) + 1, occupied.shape[1])
+            if r1 <= r0 or c1 <= c0:
+                continue
+            cells = np.stack(np.mgrid[r0:r1, c0:c1], axis=-1)
+            occupied[r0:r1, c0:c1] &= np.linalg.norm(snapshot.cell_to_world(cells) - tr.position, axis=-1) > reach
         self._occupied += occupied
 
     def _may_move(self, xy: np.ndarray) -> np.ndarray:

@@ -288,6 +288,45 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
 
 
+def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkeypatch):
+    """A goal 12 m away by path takes 60 s to drive to at 0.2 m/s: it gets that on top of goal_timeout_s,
+    and the navigation's own time limit grows with it."""
+    from dataclasses import replace as dc_replace
+    from types import SimpleNamespace
+
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    near = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    far = dc_replace(near, path_length_m=12.0)
+    verdicts = {}
+
+    class _Navigator:
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            verdicts["timeout_s"] = timeout_s
+            for t in (40.0, 85.0, 95.0):
+                verdicts[t] = should_stop(SimpleNamespace(t0=0.0, now=lambda t=t: t, yielded_s=0.0, last_failure=None))
+            return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
+
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    config = ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9, max_time_s=1e9)
+    explorer = Explorer(robot, mapper, _Navigator(), config)
+    goals = [far]
+    monkeypatch.setattr(
+        explorer, "_select", lambda center, frontier: FrontierSelection(goals.pop() if goals else None, [])
+    )
+    monkeypatch.setattr(explorer, "_blacklist_if_still_frontier", lambda *args: None)
+    explorer.explore(target_class=None)
+    assert config.goal_timeout_s == 30.0 and config.goal_travel_speed_mps == 0.2
+    assert verdicts[40.0] is None and verdicts[85.0] is None  # 30 s + 12 m / 0.2 m/s = 90 s
+    assert verdicts[95.0] == "no progress"
+    assert verdicts["timeout_s"] >= 90.0 + config.goal_yield_allowance_s
+    # a goal without a planned path gets goal_timeout_s alone
+    assert explorer._goal_budget_s(near) == config.goal_timeout_s
+
+
 def test_a_goal_given_up_again_and_again_is_banned_though_its_point_jitters(monkeypatch):
     """Two goals taking turns ("better frontier", then "frontier gone"): the snapped point of each moves a
     few centimetres from one selection to the next, and it is still the same goal."""

@@ -3,7 +3,8 @@ found or no valid frontier is left.
 
 Guards against the failure modes frontier explorers are known for:
 - a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
-  and the reason is logged; the time a goal gets does not count the time spent giving way to people;
+  and the reason is logged; the time a goal gets grows with the length of its planned path and does not
+  count the time spent giving way to people;
 - goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
   a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
@@ -67,7 +68,11 @@ class ExplorerConfig:
     reevaluate_period_s: float = 4.0  # T_u
     target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
     blacklist_radius_m: float = 0.5
-    goal_timeout_s: float = 30.0  # a single frontier goal gets this long
+    # A single frontier goal gets this long beyond the time its planned path takes at
+    # goal_travel_speed_mps (the follower's 0.3 m/s less its turns and slowing near walls): a goal 12 m
+    # away is not "no progress" while the robot drives to it
+    goal_timeout_s: float = 30.0
+    goal_travel_speed_mps: float = 0.2
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
     # not count against goal_timeout_s, up to this much per goal
     goal_yield_allowance_s: float = 60.0
@@ -92,7 +97,14 @@ class ExplorerConfig:
     search_failure_waits: int = 10
 
     def __post_init__(self) -> None:
-        positive = ("reevaluate_period_s", "goal_timeout_s", "max_time_s", "turn_speed_radps", "switch_ratio")
+        positive = (
+            "reevaluate_period_s",
+            "goal_timeout_s",
+            "goal_travel_speed_mps",
+            "max_time_s",
+            "turn_speed_radps",
+            "switch_ratio",
+        )
         for name in positive:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
@@ -236,11 +248,14 @@ class Explorer:
                 goal.gain,
             )
             state = {"next_eval": clock.now() + c.reevaluate_period_s, "reason": None}
+            goal_budget_s = self._goal_budget_s(goal)
 
-            def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
+            def should_stop(
+                run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config, budget=goal_budget_s
+            ):
                 if found() is not None:
                     return "target found"
-                if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > c.goal_timeout_s:
+                if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > budget:
                     return "no progress"
                 if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, run.walkway, goal_xy):
                     return GOAL_IN_WALKWAY
@@ -251,7 +266,7 @@ class Explorer:
 
             nav = self.navigator.navigate_to(
                 Pose2D(float(goal_xy[0]), float(goal_xy[1]), goal.yaw),
-                timeout_s=min(c.goal_timeout_s + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())),
+                timeout_s=min(goal_budget_s + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())),
                 should_stop=should_stop,
             )
             result.distance_m += nav.distance_travelled_m
@@ -289,6 +304,15 @@ class Explorer:
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
+    def _goal_budget_s(self, goal: FrontierCandidate) -> float:
+        """The driving time a goal gets before it counts as "no progress": ``goal_timeout_s`` beyond its
+        planned path's length at ``goal_travel_speed_mps`` (``goal_timeout_s`` alone when not planned)."""
+        c = self.config
+        length = goal.path_length_m
+        if length is None or not math.isfinite(length):
+            return c.goal_timeout_s
+        return c.goal_timeout_s + length / c.goal_travel_speed_mps
+
     def _planning_field(self, snapshot, pose: Pose2D):
         """The distance field from the robot and the walkers' ways, on the costmap the navigator plans on:
         without the cells a person has just walked through (else a robot a person has just passed is

@@ -279,6 +279,7 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
         return FrontierSelection(goal, [goal]) if len(selected) == 1 else FrontierSelection(None, [])
 
     monkeypatch.setattr(explorer, "_select", once)
+    monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
     explorer.explore(target_class=None)
     assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 60.0
     assert verdicts[(40.0, 0.0)] == "no progress"  # 40 s of driving
@@ -318,6 +319,7 @@ def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkey
         explorer, "_select", lambda center, frontier: FrontierSelection(goals.pop() if goals else None, [])
     )
     monkeypatch.setattr(explorer, "_blacklist_if_still_frontier", lambda *args: None)
+    monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
     explorer.explore(target_class=None)
     assert config.goal_timeout_s == 30.0 and config.goal_travel_speed_mps == 0.2
     assert verdicts[40.0] is None and verdicts[85.0] is None  # 30 s + 12 m / 0.2 m/s = 90 s
@@ -325,6 +327,46 @@ def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkey
     assert verdicts["timeout_s"] >= 90.0 + config.goal_yield_allowance_s
     # a goal without a planned path gets goal_timeout_s alone
     assert explorer._goal_budget_s(near) == config.goal_timeout_s
+
+
+def test_a_goal_whose_frontier_is_seen_on_the_way_is_dropped_before_the_next_reevaluation(monkeypatch):
+    """The goal's frontier is checked every goal_check_period_s (1 s); a new goal is chosen only every T_u."""
+    from types import SimpleNamespace
+
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    seen_at_s = 1.5  # the frontier is in view from here on
+    now = {"t": 0.0}
+    verdicts = []
+    reevaluations = []
+
+    class _Navigator:
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            run = SimpleNamespace(t0=0.0, now=lambda: now["t"], yielded_s=0.0, last_failure=None)
+            for t in np.arange(0.1, 3.95, 0.1):
+                now["t"] = float(t)
+                verdicts.append((round(float(t), 1), should_stop(run)))
+                if verdicts[-1][1] is not None:
+                    return NavigationResult(False, verdicts[-1][1], 0.0, float(t), 0, 0)
+            return NavigationResult(True, "reached", 0.0, 4.0, 0, 0)
+
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: now["t"]), stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    config = ExplorerConfig(initial_turn=False, max_time_s=1e9)
+    explorer = Explorer(robot, mapper, _Navigator(), config)
+    goals = [goal]
+    monkeypatch.setattr(
+        explorer, "_select", lambda center, frontier: FrontierSelection(goals.pop() if goals else None, [])
+    )
+    monkeypatch.setattr(explorer, "_frontier_gone", lambda snapshot, goal, frontier: now["t"] >= seen_at_s)
+    monkeypatch.setattr(explorer, "_reevaluate", lambda *args: reevaluations.append(now["t"]))
+    explorer.explore(target_class=None)
+    assert config.goal_check_period_s == 1.0 and config.reevaluate_period_s == 4.0
+    assert verdicts[-1] == (2.0, "frontier gone")  # checked at 1 s (still there) and 2 s, not T_u = 4 s
+    assert all(v is None for _, v in verdicts[:-1]) and not reevaluations
 
 
 def test_a_goal_given_up_again_and_again_is_banned_though_its_point_jitters(monkeypatch):

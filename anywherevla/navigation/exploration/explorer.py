@@ -8,7 +8,8 @@ Guards against the failure modes frontier explorers are known for:
 - goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
   a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
-  clearly nearer by path (``switch_ratio``) or the current one stopped being a frontier;
+  clearly nearer by path (``switch_ratio``) or the current one stopped being a frontier (checked every
+  ``goal_check_period_s`` in between, so that the robot does not drive on to floor it has seen);
 - a goal reached whose frontier is still there (the camera cannot see past something) is
   blacklisted too, so the robot never keeps going back or turning in place there;
 - a goal that the navigator finds in an obstacle's inflation when it gets there (the map near a wall or
@@ -66,6 +67,9 @@ GOAL_MOVED_FAILURES = ("goal in collision", "goal in unknown space", GOAL_IN_WAL
 class ExplorerConfig:
     frontier: FrontierConfig = field(default_factory=FrontierConfig)
     reevaluate_period_s: float = 4.0  # T_u
+    # Between re-evaluations, whether the current goal's frontier has been seen (on the way there) is
+    # checked this often: the robot does not drive on for up to T_u to look at floor it has seen
+    goal_check_period_s: float = 1.0
     target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
     blacklist_radius_m: float = 0.5
     # A single frontier goal gets this long beyond the time its planned path takes at
@@ -99,6 +103,7 @@ class ExplorerConfig:
     def __post_init__(self) -> None:
         positive = (
             "reevaluate_period_s",
+            "goal_check_period_s",
             "goal_timeout_s",
             "goal_travel_speed_mps",
             "max_time_s",
@@ -247,7 +252,10 @@ class Explorer:
                 math.degrees(goal.yaw),
                 goal.gain,
             )
-            state = {"next_eval": clock.now() + c.reevaluate_period_s, "reason": None}
+            state = {
+                "next_eval": clock.now() + c.reevaluate_period_s,
+                "next_check": clock.now() + c.goal_check_period_s,
+            }
             goal_budget_s = self._goal_budget_s(goal)
 
             def should_stop(
@@ -261,7 +269,12 @@ class Explorer:
                     return GOAL_IN_WALKWAY
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
+                    state["next_check"] = run.now() + c.goal_check_period_s
                     return self._reevaluate(run, goal, goal_xy, center, goal_config)
+                if run.now() >= state["next_check"]:
+                    state["next_check"] = run.now() + c.goal_check_period_s
+                    if self._frontier_gone(self.mapper.snapshot(), goal, goal_config):
+                        return "frontier gone"
                 return None
 
             nav = self.navigator.navigate_to(

@@ -475,6 +475,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
         return FrontierSelection(goal, [goal])
 
     monkeypatch.setattr(explorer, "_select", select)
+    monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
     monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
     result = explorer.explore(target_class=None)
     # the first goal ends; the same place again is waited for (reached); a new place in the way ends again

@@ -263,7 +263,13 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
             for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
-                run = SimpleNamespace(t0=0.0, now=lambda elapsed=elapsed: elapsed, yielded_s=yielded, last_failure=None)
+                run = SimpleNamespace(
+                    t0=0.0,
+                    now=lambda elapsed=elapsed: elapsed,
+                    yielded_s=yielded,
+                    last_failure=None,
+                    remaining_path_length_m=lambda: None,
+                )
                 verdicts[(elapsed, yielded)] = should_stop(run)
             return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
 
@@ -289,9 +295,10 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
 
 
-def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkeypatch):
-    """A goal 12 m away by path takes 60 s to drive to at 0.2 m/s: it gets that on top of goal_timeout_s,
-    and the navigation's own time limit grows with it."""
+def test_a_far_goal_is_given_up_for_no_progress_only_when_its_path_stops_getting_shorter(monkeypatch):
+    """A goal 12 m away by path takes 60 s to drive to at 0.2 m/s: that is progress, however long it takes;
+    "no progress" is goal_timeout_s (30 s) without the path left getting goal_progress_m shorter. The
+    navigation's own time limit grows with the planned path."""
     from dataclasses import replace as dc_replace
     from types import SimpleNamespace
 
@@ -303,12 +310,24 @@ def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkey
     far = dc_replace(near, path_length_m=12.0)
     verdicts = {}
 
+    def left_m(t):  # driving at 0.2 m/s for 45 s, then held 3 m short (a person in a door)
+        return 12.0 - 0.2 * min(t, 45.0)
+
     class _Navigator:
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
-            for t in (40.0, 85.0, 95.0):
-                verdicts[t] = should_stop(SimpleNamespace(t0=0.0, now=lambda t=t: t, yielded_s=0.0, last_failure=None))
-            return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
+            for t in range(1, 101):
+                run = SimpleNamespace(
+                    t0=0.0,
+                    now=lambda t=t: float(t),
+                    yielded_s=0.0,
+                    last_failure=None,
+                    remaining_path_length_m=lambda t=t: left_m(t),
+                )
+                verdicts[t] = should_stop(run)
+                if verdicts[t] is not None:
+                    break
+            return NavigationResult(False, verdicts[t], 0.0, float(t), 0, 0)
 
     robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
     mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
@@ -318,14 +337,14 @@ def test_a_far_goal_gets_the_time_its_path_takes_before_it_is_no_progress(monkey
     monkeypatch.setattr(
         explorer, "_select", lambda center, frontier: FrontierSelection(goals.pop() if goals else None, [])
     )
-    monkeypatch.setattr(explorer, "_blacklist_if_still_frontier", lambda *args: None)
     monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
-    explorer.explore(target_class=None)
-    assert config.goal_timeout_s == 30.0 and config.goal_travel_speed_mps == 0.2
-    assert verdicts[40.0] is None and verdicts[85.0] is None  # 30 s + 12 m / 0.2 m/s = 90 s
-    assert verdicts[95.0] == "no progress"
-    assert verdicts["timeout_s"] >= 90.0 + config.goal_yield_allowance_s
-    # a goal without a planned path gets goal_timeout_s alone
+    result = explorer.explore(target_class=None)
+    assert config.goal_timeout_s == 30.0 and config.goal_progress_m == 0.25
+    # last got 0.25 m shorter at 45 s: given up 30 s later, not at 31 s
+    assert all(verdicts[t] is None for t in range(1, 76)) and verdicts[76] == "no progress"
+    assert result.goals_failed == 1
+    assert verdicts["timeout_s"] >= 30.0 + 12.0 / config.goal_travel_speed_mps + config.goal_yield_allowance_s
+    # a goal without a planned path gets goal_timeout_s alone for the navigation's limit
     assert explorer._goal_budget_s(near) == config.goal_timeout_s
 
 
@@ -345,7 +364,9 @@ def test_a_goal_whose_frontier_is_seen_on_the_way_is_dropped_before_the_next_ree
 
     class _Navigator:
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
-            run = SimpleNamespace(t0=0.0, now=lambda: now["t"], yielded_s=0.0, last_failure=None)
+            run = SimpleNamespace(
+                t0=0.0, now=lambda: now["t"], yielded_s=0.0, last_failure=None, remaining_path_length_m=lambda: 2.0
+            )
             for t in np.arange(0.1, 3.95, 0.1):
                 now["t"] = float(t)
                 verdicts.append((round(float(t), 1), should_stop(run)))
@@ -457,7 +478,9 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
 
     class _Navigator:
         def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
-            run = SimpleNamespace(t0=0.0, now=lambda: 1.0, yielded_s=1.0, last_failure=None)
+            run = SimpleNamespace(
+                t0=0.0, now=lambda: 1.0, yielded_s=1.0, last_failure=None, remaining_path_length_m=lambda: None
+            )
             run.static_costmap, run.walkway = costmap, lane
             assert should_stop(run) is None  # driving: fine
             run.last_failure = MOVING_OBSTACLE  # waiting for the person

@@ -3,8 +3,9 @@ found or no valid frontier is left.
 
 Guards against the failure modes frontier explorers are known for:
 - a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
-  and the reason is logged; the time a goal gets grows with the length of its planned path and does not
-  count the time spent giving way to people;
+  and the reason is logged; "no progress" is the path left to the goal not getting shorter for a while
+  (not the time since it was chosen: a far goal is not given up while the robot drives to it), and the
+  time spent giving way to people does not count;
 - goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
   a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
@@ -72,10 +73,12 @@ class ExplorerConfig:
     goal_check_period_s: float = 1.0
     target_min_confidence: float = 0.25  # the target counts as found at this Eq. 2 confidence
     blacklist_radius_m: float = 0.5
-    # A single frontier goal gets this long beyond the time its planned path takes at
-    # goal_travel_speed_mps (the follower's 0.3 m/s less its turns and slowing near walls): a goal 12 m
-    # away is not "no progress" while the robot drives to it
+    # A frontier goal is given up ("no progress") when the path left to it has not got goal_progress_m
+    # shorter for goal_timeout_s (m-explore's progress timeout): a goal 12 m away is not given up while
+    # the robot drives to it. The navigation's own limit is goal_timeout_s beyond the time the planned
+    # path takes at goal_travel_speed_mps (the follower's 0.3 m/s less its turns and slowing near walls).
     goal_timeout_s: float = 30.0
+    goal_progress_m: float = 0.25
     goal_travel_speed_mps: float = 0.2
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
     # not count against goal_timeout_s, up to this much per goal
@@ -116,6 +119,7 @@ class ExplorerConfig:
                 raise ValueError(f"ExplorerConfig.{name} must be a positive number, got {value!r}")
         not_negative = (
             "blacklist_radius_m",
+            "goal_progress_m",
             "goal_yield_allowance_s",
             "goal_snap_radius_m",
             "goal_clearance_m",
@@ -255,15 +259,14 @@ class Explorer:
             state = {
                 "next_eval": clock.now() + c.reevaluate_period_s,
                 "next_check": clock.now() + c.goal_check_period_s,
+                "best_m": math.inf,  # the shortest path left to the goal so far
+                "progress_s": 0.0,  # driving time (not giving way) when it was last got shorter
             }
-            goal_budget_s = self._goal_budget_s(goal)
 
-            def should_stop(
-                run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config, budget=goal_budget_s
-            ):
+            def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
-                if run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s) > budget:
+                if self._no_progress(run, state):
                     return "no progress"
                 if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, run.walkway, goal_xy):
                     return GOAL_IN_WALKWAY
@@ -279,7 +282,9 @@ class Explorer:
 
             nav = self.navigator.navigate_to(
                 Pose2D(float(goal_xy[0]), float(goal_xy[1]), goal.yaw),
-                timeout_s=min(goal_budget_s + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())),
+                timeout_s=min(
+                    self._goal_budget_s(goal) + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())
+                ),
                 should_stop=should_stop,
             )
             result.distance_m += nav.distance_travelled_m
@@ -317,9 +322,19 @@ class Explorer:
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
+    def _no_progress(self, run, state: dict) -> bool:
+        """Whether the path left to the goal has not got ``goal_progress_m`` shorter for ``goal_timeout_s`` of
+        driving (time spent giving way to people, up to ``goal_yield_allowance_s`` a goal, does not count)."""
+        c = self.config
+        driving_s = run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s)
+        left = run.remaining_path_length_m()
+        if left is not None and left <= state["best_m"] - c.goal_progress_m:
+            state["best_m"], state["progress_s"] = left, driving_s
+        return driving_s - state["progress_s"] > c.goal_timeout_s
+
     def _goal_budget_s(self, goal: FrontierCandidate) -> float:
-        """The driving time a goal gets before it counts as "no progress": ``goal_timeout_s`` beyond its
-        planned path's length at ``goal_travel_speed_mps`` (``goal_timeout_s`` alone when not planned)."""
+        """The driving time a navigation to the goal gets: ``goal_timeout_s`` beyond its planned path's
+        length at ``goal_travel_speed_mps`` (``goal_timeout_s`` alone when not planned)."""
         c = self.config
         length = goal.path_length_m
         if length is None or not math.isfinite(length):

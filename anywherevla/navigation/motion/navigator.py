@@ -993,6 +993,14 @@ class NavigationRun:
         self.recoveries += 1
         self.replan()
 
+    def remaining_path_length_m(self) -> float | None:
+        """Metres left along the current path, from the robot (None while there is no path)."""
+        ahead = self._path_ahead()
+        if len(ahead) == 0:
+            return None
+        to_path = math.hypot(ahead[0, 0] - self.pose.x, ahead[0, 1] - self.pose.y)
+        return to_path + float(np.linalg.norm(np.diff(ahead, axis=0), axis=1).sum())
+
     def _path_ahead(self, distance_m: float = math.inf) -> np.ndarray:
         """The current path from the follower's progress on (the whole path if it cannot tell), its first
         ``distance_m`` only."""

@@ -462,9 +462,9 @@ class NavigationRun:
 
     Read: ``pose`` (map frame), ``costmap`` (both refreshed every cycle), ``config`` (the navigator's),
     ``goal_xy`` / ``goal_yaw``, ``recoveries`` (done so far), ``yielded_s`` (the time spent so far stepping
-    out of a walking obstacle's way or waiting for it to pass), ``remaining_path_length_m()``. Act: ``drive(v, w)`` commands the base for
-    one control cycle (then maps and refreshes the pose), ``drive_stop()``; ``now()`` and
-    ``timed_out()`` tell the time on the robot's clock.
+    out of a walking obstacle's way or waiting for it to pass), ``remaining_path_length_m()``. Act:
+    ``drive(v, w)`` commands the base for one control cycle (then maps and refreshes the pose),
+    ``drive_stop()``; ``now()`` and ``timed_out()`` tell the time on the robot's clock.
     """
 
     def __init__(

@@ -141,6 +141,42 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     assert any(reason == "frontier persists after arrival" for *_, reason in result.blacklisted)
 
 
+def test_a_goal_snapped_far_from_its_frontier_is_not_chosen_again_after_it_failed(monkeypatch):
+    """The snap moves a goal up to 0.6 m, more than the blacklist radius: a failed goal bans its frontier's
+    own point as well, or the same frontier comes back at once to fail again."""
+    from types import SimpleNamespace
+
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+
+    frontier_goal = FrontierCandidate(np.array([3.0, 0.0]), 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
+    driven_to = []
+
+    class _Navigator:
+        def navigate_to(self, goal, timeout_s=None, should_stop=None):
+            driven_to.append((goal.x, goal.y))
+            assert len(driven_to) <= 10, "the failed goal keeps coming back"
+            return NavigationResult(False, "no progress", 0.0, 30.0, 0, 0)
+
+    robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
+    mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+    config = ExplorerConfig(initial_turn=False, retries_of_transient_failures=0)
+    explorer = Explorer(robot, mapper, _Navigator(), config)
+
+    def select(center, frontier):
+        if explorer._is_banned(frontier_goal.xy[None])[0]:
+            return FrontierSelection(None, [])
+        explorer._snapped[(3.0, 0.0)] = np.array([3.0, 0.6])  # out of a wall's inflation, 0.6 m aside
+        return FrontierSelection(frontier_goal, [frontier_goal])
+
+    monkeypatch.setattr(explorer, "_select", select)
+    result = explorer.explore(target_class=None)
+    assert driven_to == [(3.0, 0.6)], driven_to
+    banned = sorted((x, y) for x, y, reason in result.blacklisted if reason == "no progress")
+    assert banned == [(3.0, 0.0), (3.0, 0.6)], result.blacklisted
+
+
 def test_a_frontier_is_gone_only_when_its_cells_or_its_gain_are(monkeypatch):
     """A long frontier's chunks are cut by bearing and by count: when the frontier shrinks a little, its
     chunk centroids move by metres, though the frontier at the goal is all there. Gone means no frontier
@@ -262,7 +298,7 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     class _Navigator:
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
-            for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
+            for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (55.0, 50.0), (65.0, 50.0)):
                 run = SimpleNamespace(
                     t0=0.0,
                     now=lambda elapsed=elapsed: elapsed,
@@ -287,11 +323,11 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     monkeypatch.setattr(explorer, "_select", once)
     monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
     explorer.explore(target_class=None)
-    assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 60.0
+    assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 30.0
     assert verdicts[(40.0, 0.0)] == "no progress"  # 40 s of driving
     assert verdicts[(40.0, 15.0)] is None  # 25 s of driving, 15 s waiting
-    assert verdicts[(85.0, 80.0)] is None  # 25 s over the 60 s allowance
-    assert verdicts[(95.0, 80.0)] == "no progress"  # 35 s over the allowance
+    assert verdicts[(55.0, 50.0)] is None  # 25 s over the 30 s allowance
+    assert verdicts[(65.0, 50.0)] == "no progress"  # 35 s over the allowance
     assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
 
 

@@ -81,8 +81,10 @@ class ExplorerConfig:
     goal_progress_m: float = 0.25
     goal_travel_speed_mps: float = 0.2
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
-    # not count against goal_timeout_s, up to this much per goal
-    goal_yield_allowance_s: float = 60.0
+    # not count against goal_timeout_s, up to this much per goal: two passes of a person walking a 12 m
+    # corridor at 0.8 m/s. A person who keeps walking the robot's way costs a goal at most this plus
+    # goal_timeout_s.
+    goal_yield_allowance_s: float = 30.0
     switch_ratio: float = 0.6  # a new goal replaces the current one when its path is shorter than this fraction
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around
@@ -305,17 +307,17 @@ class Explorer:
                 given_up.append(goal_xy)
                 same = np.linalg.norm(np.array(given_up) - goal_xy, axis=1) < c.blacklist_radius_m
                 if same.sum() >= 3:  # the same goal keeps coming back without being reached
-                    self._ban(goal_xy, "no progress")
+                    self._ban_goal(goal, goal_xy, "no progress")
             elif nav.reason in GOAL_MOVED_FAILURES:
                 # the map around the goal changed since it was snapped: select and snap it again
                 key = ("moved", *np.round(goal.xy, 1))
                 interrupted[key] = interrupted.get(key, 0) + 1
                 if interrupted[key] > c.goal_collision_reselects:
                     result.goals_failed += 1
-                    self._ban(goal_xy, nav.reason)
+                    self._ban_goal(goal, goal_xy, nav.reason)
             else:
                 result.goals_failed += 1
-                self._ban(goal_xy, nav.reason)
+                self._ban_goal(goal, goal_xy, nav.reason)
         target = found()
         if target is not None:
             return self._finish(result, True, "target found", elapsed(), target)
@@ -530,6 +532,14 @@ class Explorer:
             return
         self._blacklist.append((xy, reason))
         logger.info("exploration: blacklisted the goal (%.2f, %.2f): %s", xy[0], xy[1], reason)
+
+    def _ban_goal(self, goal: FrontierCandidate, goal_xy: np.ndarray, reason: str) -> None:
+        """Blacklist a goal given up: where the robot drove for it (``goal_xy``) and the frontier's own goal
+        point, which selection judges candidates by; a snap moves a goal up to ``goal_snap_radius_m``, more
+        than the blacklist radius, and banning the snapped point alone would let the same frontier be
+        chosen again."""
+        self._ban(goal.xy, reason)
+        self._ban(goal.xy, reason)
 
     def _is_banned(self, goals: np.ndarray) -> np.ndarray:
         return self._is_near([b[0] for b in self._blacklist], goals)

@@ -298,7 +298,7 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     class _Navigator:
         def navigate_to(self, goal, timeout_s=None, should_stop=None):
             verdicts["timeout_s"] = timeout_s
-            for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (55.0, 50.0), (65.0, 50.0)):
+            for elapsed, yielded in ((40.0, 0.0), (40.0, 15.0), (95.0, 80.0), (85.0, 80.0)):
                 run = SimpleNamespace(
                     t0=0.0,
                     now=lambda elapsed=elapsed: elapsed,
@@ -323,11 +323,11 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     monkeypatch.setattr(explorer, "_select", once)
     monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
     explorer.explore(target_class=None)
-    assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 30.0
+    assert config.goal_timeout_s == 30.0 and config.goal_yield_allowance_s == 60.0
     assert verdicts[(40.0, 0.0)] == "no progress"  # 40 s of driving
     assert verdicts[(40.0, 15.0)] is None  # 25 s of driving, 15 s waiting
-    assert verdicts[(55.0, 50.0)] is None  # 25 s over the 30 s allowance
-    assert verdicts[(65.0, 50.0)] == "no progress"  # 35 s over the allowance
+    assert verdicts[(85.0, 80.0)] is None  # 25 s over the 60 s allowance
+    assert verdicts[(95.0, 80.0)] == "no progress"  # 35 s over the allowance
     assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
 
 

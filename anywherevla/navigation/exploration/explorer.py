@@ -81,10 +81,8 @@ class ExplorerConfig:
     goal_progress_m: float = 0.25
     goal_travel_speed_mps: float = 0.2
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
-    # not count against goal_timeout_s, up to this much per goal: two passes of a person walking a 12 m
-    # corridor at 0.8 m/s. A person who keeps walking the robot's way costs a goal at most this plus
-    # goal_timeout_s.
-    goal_yield_allowance_s: float = 30.0
+    # not count against goal_timeout_s, up to this much per goal
+    goal_yield_allowance_s: float = 60.0
     switch_ratio: float = 0.6  # a new goal replaces the current one when its path is shorter than this fraction
     max_time_s: float = 600.0
     initial_turn: bool = True  # turn once in place before the first goal: seeds the map all around

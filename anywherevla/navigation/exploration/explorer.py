@@ -536,7 +536,7 @@ class Explorer:
         point, which selection judges candidates by; a snap moves a goal up to ``goal_snap_radius_m``, more
         than the blacklist radius, and banning the snapped point alone would let the same frontier be
         chosen again."""
-        self._ban(goal.xy, reason)
+        self._ban(goal_xy, reason)
         self._ban(goal.xy, reason)
 
     def _is_banned(self, goals: np.ndarray) -> np.ndarray:

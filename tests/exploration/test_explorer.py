@@ -305,6 +305,8 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
                     yielded_s=yielded,
                     last_failure=None,
                     remaining_path_length_m=lambda: None,
+                    walkway=None,
+                    static_costmap=None,
                 )
                 verdicts[(elapsed, yielded)] = should_stop(run)
             return NavigationResult(True, "reached", 0.0, 0.0, 0, 0)
@@ -329,6 +331,57 @@ def test_time_spent_giving_way_to_people_does_not_use_up_a_goal(monkeypatch):
     assert verdicts[(85.0, 80.0)] is None  # 25 s over the 60 s allowance
     assert verdicts[(95.0, 80.0)] == "no progress"  # 35 s over the allowance
     assert verdicts["timeout_s"] >= config.goal_timeout_s + config.goal_yield_allowance_s
+
+
+def test_waiting_with_the_goal_in_a_walkers_way_counts_against_the_goal(monkeypatch):
+    """A goal in a corridor too narrow to stand in beside a walker's way: a person pacing it keeps coming
+    back, and the robot waiting for its turn is not excused that time, as it is when the goal lies beside
+    the way (waiting for a person to pass a door)."""
+    from types import SimpleNamespace
+
+    import anywherevla.navigation.exploration.explorer as explorer_module
+    from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierSelection
+    from anywherevla.navigation.motion.costmap import Costmap
+    from anywherevla.navigation.motion.navigator import NavigationResult
+    from anywherevla.robots.interface import Pose2D
+    from tests.motion import snapshot, walled_room
+
+    monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
+    costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 2.4)))
+    lane = np.zeros(costmap.shape, dtype=bool)  # the walker's way: y 0.9 to 1.5 m, the whole room long
+    lane[costmap.world_to_cell(np.array([0.0, 0.9]))[0] : costmap.world_to_cell(np.array([0.0, 1.5]))[0], :] = True
+
+    def verdict(goal_xy):
+        verdicts = []
+
+        class _Navigator:
+            def navigate_to(self, goal_pose, timeout_s=None, should_stop=None):
+                for elapsed, yielded in ((10.0, 5.0), (40.0, 35.0)):  # 35 s of 40 waiting for the walker
+                    run = SimpleNamespace(
+                        t0=0.0,
+                        now=lambda elapsed=elapsed: elapsed,
+                        yielded_s=yielded,
+                        last_failure=None,
+                        remaining_path_length_m=lambda: None,  # no path while waiting
+                        walkway=lane,
+                        static_costmap=costmap,
+                    )
+                    verdicts.append(should_stop(run))
+                return NavigationResult(True, "reached", 0.0, 40.0, 0, 0)
+
+        robot = SimpleNamespace(clock=SimpleNamespace(now=lambda: 0.0), stop_base=lambda: None)
+        mapper = SimpleNamespace(pose=Pose2D(0.0, 0.0, 0.0), step=lambda: None, snapshot=lambda: None)
+        config = ExplorerConfig(initial_turn=False, reevaluate_period_s=1e9)
+        explorer = Explorer(robot, mapper, _Navigator(), config)
+        goal = FrontierCandidate(np.asarray(goal_xy, dtype=float), 0.0, 100, np.array([3.5, 1.2]), 40, 3.0)
+        selections = iter([FrontierSelection(goal, [goal])])
+        monkeypatch.setattr(explorer, "_select", lambda center, frontier: next(selections, FrontierSelection(None, [])))
+        monkeypatch.setattr(explorer, "_frontier_gone", lambda *args: False)
+        explorer.explore(target_class=None)
+        return verdicts
+
+    assert verdict([3.0, 1.2]) == [None, "no progress"]  # in the way: 40 s without progress, none excused
+    assert verdict([3.0, 0.5]) == [None, None]  # beside it: 5 s counted, 35 s excused
 
 
 def test_a_far_goal_is_given_up_for_no_progress_only_when_its_path_stops_getting_shorter(monkeypatch):

@@ -81,7 +81,8 @@ class ExplorerConfig:
     goal_progress_m: float = 0.25
     goal_travel_speed_mps: float = 0.2
     # Time spent giving way to a moving obstacle (stepping aside, waiting for a person to pass a door) does
-    # not count against goal_timeout_s, up to this much per goal
+    # not count against goal_timeout_s, up to this much per goal; waiting while the goal itself lies in the
+    # walker's way (a corridor too narrow to stand in beside it) does count: the walker keeps coming back
     goal_yield_allowance_s: float = 60.0
     switch_ratio: float = 0.6  # a new goal replaces the current one when its path is shorter than this fraction
     max_time_s: float = 600.0
@@ -261,12 +262,14 @@ class Explorer:
                 "next_check": clock.now() + c.goal_check_period_s,
                 "best_m": math.inf,  # the shortest path left to the goal so far
                 "progress_s": 0.0,  # driving time (not giving way) when it was last got shorter
+                "yielded_s": 0.0,  # the navigation's time giving way, as last seen
+                "excused_s": 0.0,  # of it, the time not counted against the goal
             }
 
             def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
-                if self._no_progress(run, state):
+                if self._no_progress(run, state, goal_xy):
                     return "no progress"
                 if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, run.walkway, goal_xy):
                     return GOAL_IN_WALKWAY
@@ -322,11 +325,17 @@ class Explorer:
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
-    def _no_progress(self, run, state: dict) -> bool:
+    def _no_progress(self, run, state: dict, goal_xy: np.ndarray) -> bool:
         """Whether the path left to the goal has not got ``goal_progress_m`` shorter for ``goal_timeout_s`` of
-        driving (time spent giving way to people, up to ``goal_yield_allowance_s`` a goal, does not count)."""
+        driving. Time spent giving way to people, up to ``goal_yield_allowance_s`` a goal, does not count,
+        unless the goal lies in the walker's way (:attr:`NavigationRun.walkway`) meanwhile: the robot then
+        waits for a turn that a person pacing a corridor may never give it."""
         c = self.config
-        driving_s = run.now() - run.t0 - min(run.yielded_s, c.goal_yield_allowance_s)
+        waited_s = run.yielded_s - state["yielded_s"]
+        state["yielded_s"] = run.yielded_s
+        if waited_s > 0 and not self._in_walkway(run, goal_xy):
+            state["excused_s"] += waited_s
+        driving_s = run.now() - run.t0 - min(state["excused_s"], c.goal_yield_allowance_s)
         left = run.remaining_path_length_m()
         if left is not None and left <= state["best_m"] - c.goal_progress_m:
             state["best_m"], state["progress_s"] = left, driving_s
@@ -442,6 +451,12 @@ class Explorer:
             return False
         self._walkway_goals.append(np.asarray(xy, dtype=np.float64))
         return True
+
+    @staticmethod
+    def _in_walkway(run, xy: np.ndarray) -> bool:
+        """Whether ``xy`` lies in a tracked walker's way on the navigation run's static costmap."""
+        walkway = run.walkway
+        return walkway is not None and run.static_costmap is not None and _covers(walkway, run.static_costmap, xy)
 
     def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
         c = self.config

@@ -5,7 +5,8 @@ Guards against the failure modes frontier explorers are known for:
 - a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
   and the reason is logged; "no progress" is the path left to the goal not getting shorter for a while
   (not the time since it was chosen: a far goal is not given up while the robot drives to it), and the
-  time spent giving way to people does not count;
+  time spent giving way to people does not count, unless the goal lies in the walker's way; the point
+  the robot drove to and the frontier's own point are both blacklisted;
 - goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
   a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is

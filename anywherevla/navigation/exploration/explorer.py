@@ -334,7 +334,7 @@ class Explorer:
         c = self.config
         waited_s = run.yielded_s - state["yielded_s"]
         state["yielded_s"] = run.yielded_s
-        if waited_s > 0 and not self._in_walkway(run, goal_xy):
+        if waited_s > 0 and not _covers(run.walkway, run.static_costmap, goal_xy):
             state["excused_s"] += waited_s
         driving_s = run.now() - run.t0 - min(state["excused_s"], c.goal_yield_allowance_s)
         left = run.remaining_path_length_m()
@@ -446,18 +446,10 @@ class Explorer:
     def _walkway_goal(self, costmap: Costmap | None, walkway: np.ndarray | None, xy: np.ndarray) -> bool:
         """Whether the goal lies in a tracked walker's way, the first time at this place (within the
         blacklist radius); it is remembered, so that a goal selected there again is waited for."""
-        if costmap is None or self._is_near(self._walkway_goals, xy)[0]:
-            return False
-        if not _covers(walkway, costmap, xy):
+        if self._is_near(self._walkway_goals, xy)[0] or not _covers(walkway, costmap, xy):
             return False
         self._walkway_goals.append(np.asarray(xy, dtype=np.float64))
         return True
-
-    @staticmethod
-    def _in_walkway(run, xy: np.ndarray) -> bool:
-        """Whether ``xy`` lies in a tracked walker's way on the navigation run's static costmap."""
-        walkway = run.walkway
-        return walkway is not None and run.static_costmap is not None and _covers(walkway, run.static_costmap, xy)
 
     def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
         c = self.config
@@ -580,10 +572,12 @@ class Explorer:
         return result
 
 
-def _covers(mask: np.ndarray | None, costmap: Costmap, xy: np.ndarray) -> bool:
-    """Whether the costmap cell under ``xy`` is set in ``mask`` (None: nothing is)."""
+def _covers(mask: np.ndarray | None, costmap: Costmap | None, xy: np.ndarray) -> bool:
+    """Whether the costmap cell under ``xy`` is set in ``mask`` (no mask or no costmap: nothing is)."""
+    if mask is None or costmap is None:
+        return False
     rc = costmap.world_to_cell(xy)
-    return mask is not None and bool(costmap.contains_cell(rc)) and bool(mask[rc[0], rc[1]])
+    return bool(costmap.contains_cell(rc)) and bool(mask[rc[0], rc[1]])
 
 
 def _with_radius(config: FrontierConfig, radius_m: float) -> FrontierConfig:

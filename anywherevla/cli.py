@@ -9,8 +9,10 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 
 EXIT_OK, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
+EXAMPLE_INSTRUCTION = "Pick up the bottle and place it in the blue box. And bring the bottle to me."
 
 
 class _Parser(argparse.ArgumentParser):
@@ -19,13 +21,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="anywherevla", description="Language-conditioned exploration and mobile manipulation.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
+# ----- the subcommands' arguments --------------------------------------------------------------------------
+def _add_worlds(sub) -> None:
     worlds = sub.add_parser("worlds", help="list the built-in simulated worlds")
     worlds.add_argument("--json", action="store_true", help="machine-readable output")
 
+
+def _add_tour(sub) -> None:
     tour = sub.add_parser("tour", help="drive the simulated robot through every room and draw what it saw")
     tour.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     tour.add_argument("--seed", type=int, default=None, help="randomise object placement with this seed")
@@ -33,40 +35,65 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--max-sim-time", type=float, default=300.0, help="stop after this many simulated seconds")
     tour.add_argument("--quiet", action="store_true", help="no progress bar")
 
+
+def _add_parse(sub) -> None:
     parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
-    parse.add_argument(
-        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
-    )
+    parse.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
     parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
 
-    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
-    run.add_argument(
-        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
+
+def _add_config(sub) -> None:
+    config = sub.add_parser(
+        "config", help="print every setting as YAML (the defaults, or a file's); `run --config` reads it back"
     )
+    _add_config_argument(config)
+
+
+def _add_config_argument(parser) -> None:
+    parser.add_argument(
+        "--config", default=None, metavar="FILE", help="YAML settings (`anywherevla config` prints them all)"
+    )
+
+
+def _add_policy_arguments(parser) -> None:
+    parser.add_argument(
+        "--policy",
+        default=None,
+        help="'scripted' or a LeRobot checkpoint folder, e.g. SmolVLA (default: the config's policy.path)",
+    )
+    parser.add_argument("--pose-source", default=None, help="localisation (default: the config's localization.source)")
+    _add_config_argument(parser)
+
+
+def _add_run(sub) -> None:
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
+    run.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
     run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
     run.add_argument(
-        "--radius", type=_positive_float, default=5.0, help="exploration radius R_e in metres (default: 5)"
+        "--radius",
+        type=_positive_float,
+        default=None,
+        help="exploration radius R_e in metres (default: the config's mission.exploration_radius_m)",
     )
-    run.add_argument(
-        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
-    )
+    _add_policy_arguments(run)
     run.add_argument("--out", default="outputs/run", help="output folder for report.json and map.png")
-    run.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
     run.add_argument("--quiet", action="store_true", help="no live progress, only the report")
+
+
+def _add_bench(sub) -> None:
     bench = sub.add_parser("bench", help="time every module on one core, beside the paper's figures")
     bench.add_argument("--out", default="outputs/bench.json", help="JSON report (default: outputs/bench.json)")
     bench.add_argument("--repetitions", type=int, default=30, help="samples per module (default: 30)")
     bench.add_argument("--quick", action="store_true", help="a short mission loop (3 simulated s, not 30)")
 
+
+def _add_eval(sub) -> None:
     ev = sub.add_parser("eval", help="seeded episodes per exploration radius, success by module, time against radius")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per radius (default: 50)")
     ev.add_argument("--radii", default="2.5,5,7.5,10", help="exploration radii R_e in metres (default: 2.5,5,7.5,10)")
     ev.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
-    ev.add_argument(
-        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
-    )
-    ev.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
+    _add_policy_arguments(ev)
     ev.add_argument("--workers", type=int, default=1, help="episodes run in parallel processes (default: 1)")
     ev.add_argument("--seed", type=int, default=0, help="episode i at every radius uses seed SEED+i (default: 0)")
     ev.add_argument("--out", default="outputs/eval", help="output folder; a folder with episodes.jsonl is resumed")
@@ -75,9 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--maps", action="store_true", help="also write each episode's report.json and map.png")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
 
 
+# ----- the subcommands --------------------------------------------------------------------------------------
 def _cmd_worlds(args) -> int:
     from anywherevla.sim.world import builtin_worlds, load_world
 
@@ -145,32 +172,58 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _cmd_run(args) -> int:
-    from pathlib import Path
+def _settings(args):
+    """The config file's settings (or the defaults) with the command line's --radius, --policy and
+    --pose-source laid over them; a bad key or value raises ConfigError before anything starts."""
+    from anywherevla.config import AnywhereVLAConfig, apply_overrides, load_config
 
+    config = load_config(args.config) if args.config else AnywhereVLAConfig()
+    overrides: dict = {}
+    if getattr(args, "radius", None) is not None:
+        overrides["mission"] = {"exploration_radius_m": args.radius}
+    if args.policy is not None:
+        overrides["policy"] = {"path": args.policy}
+    if args.pose_source is not None:
+        overrides["localization"] = {"source": args.pose_source}
+    return apply_overrides(config, overrides)
+
+
+def _bad_policy(policy: str) -> str | None:
+    if policy == "scripted" or Path(policy).is_dir():
+        return None
+    return (
+        f"--policy {policy!r} is neither 'scripted' nor a checkpoint folder "
+        "(e.g. outputs/train/checkpoints/last/pretrained_model)"
+    )
+
+
+def _cmd_config(args) -> int:
+    from anywherevla.config import AnywhereVLAConfig, config_to_yaml, load_config
+
+    print(config_to_yaml(load_config(args.config) if args.config else AnywhereVLAConfig()), end="")
+    return EXIT_OK
+
+
+def _cmd_run(args) -> int:
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.sim.world import load_world
     from anywherevla.task import TaskParseError, parse_instruction
 
+    config = _settings(args)
     world = load_world(args.world)  # a bad world is refused before anything starts
     try:
         graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])
     except TaskParseError as err:
         print(f"anywherevla: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    if args.policy != "scripted" and not Path(args.policy).is_dir():
-        print(
-            f"anywherevla: --policy {args.policy!r} is neither 'scripted' nor a checkpoint folder "
-            "(e.g. outputs/train/checkpoints/last/pretrained_model)",
-            file=sys.stderr,
-        )
+    bad = _bad_policy(config.policy.path)
+    if bad:
+        print(f"anywherevla: {bad}", file=sys.stderr)
         return EXIT_BAD_INPUT
     progress = ProgressDisplay(f"{world.name} seed {args.seed}", enabled=not args.quiet)
     with progress:
-        session = open_session(
-            args.world, args.seed, args.radius, args.policy, pose_source=args.pose_source, progress=progress
-        )
+        session = open_session(args.world, args.seed, config=config, progress=progress)
         try:
             report = run_instruction(session, graph, Path(args.out))
         finally:
@@ -182,8 +235,6 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from pathlib import Path
-
     from anywherevla.eval.bench import print_table, run_bench
 
     if args.repetitions < 1:
@@ -199,8 +250,6 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_eval(args) -> int:
-    from pathlib import Path
-
     from anywherevla.eval.evaluate import (
         EPISODES_FILE,
         FIGURE,
@@ -232,6 +281,8 @@ def _cmd_eval(args) -> int:
         return bad(f"--workers must be >= 1, got {args.workers}")
     if not args.timeout > 0:
         return bad(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
+    config = _settings(args)
+    policy, pose_source = config.policy.path, config.localization.source
     world = load_world(args.world)  # an unknown world or a bad file is refused here (exit 2)
     is_file = Path(args.world).suffix in (".yaml", ".yml") or Path(args.world).exists()
     world_arg = str(resolve_world_path(args.world).resolve()) if is_file else args.world  # records name the world
@@ -240,12 +291,12 @@ def _cmd_eval(args) -> int:
             parse_instruction(text, room_names=[room.name for room in world.rooms])
         except TaskParseError as err:
             return bad(f"the command {text!r} does not parse for {world.name}: {err}")
-    if args.policy != "scripted" and not Path(args.policy).is_dir():
-        return bad(f"--policy {args.policy!r} is neither 'scripted' nor a checkpoint folder")
-    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, args.policy, args.pose_source)
+    if _bad_policy(policy):
+        return bad(_bad_policy(policy))
+    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source)
     out = Path(args.out)
     planned = {s.key for s in specs}
-    other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {args.policy}
+    other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {policy}
     if other:
         return bad(
             f"{out / EPISODES_FILE} holds these episodes run with --policy {sorted(map(str, other))[0]!r}; "
@@ -253,7 +304,13 @@ def _cmd_eval(args) -> int:
         )
     try:
         records = run_evaluation(
-            specs, out, workers=args.workers, timeout_s=args.timeout, show_progress=not args.quiet, save_maps=args.maps
+            specs,
+            out,
+            workers=args.workers,
+            timeout_s=args.timeout,
+            show_progress=not args.quiet,
+            save_maps=args.maps,
+            config=config,
         )
     except KeyboardInterrupt:
         print(f"anywherevla eval: interrupted; the same command resumes from {out / EPISODES_FILE}", file=sys.stderr)
@@ -266,24 +323,50 @@ def _cmd_eval(args) -> int:
     return EXIT_OK
 
 
+# name -> (add its arguments to the subparsers, run it with the parsed arguments -> exit code)
+COMMANDS = {
+    "worlds": (_add_worlds, _cmd_worlds),
+    "tour": (_add_tour, _cmd_tour),
+    "parse": (_add_parse, _cmd_parse),
+    "config": (_add_config, _cmd_config),
+    "run": (_add_run, _cmd_run),
+    "bench": (_add_bench, _cmd_bench),
+    "eval": (_add_eval, _cmd_eval),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="anywherevla", description="Language-conditioned exploration and mobile manipulation.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add, _ in COMMANDS.values():
+        add(sub)
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     args = build_parser().parse_args(argv)
+    from anywherevla.config import ConfigError
     from anywherevla.sim.world import WorldError
 
     try:
-        return {
-            "worlds": _cmd_worlds,
-            "tour": _cmd_tour,
-            "parse": _cmd_parse,
-            "run": _cmd_run,
-            "bench": _cmd_bench,
-            "eval": _cmd_eval,
-        }[args.command](args)
+        code = COMMANDS[args.command][1](args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
+    except ConfigError as err:
+        where = f"{args.config}: " if getattr(args, "config", None) else ""
+        print(f"anywherevla: bad setting: {where}{err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        # The reader stopped early (`anywherevla config | head`): nothing more to say. Standard output
+        # goes to /dev/null so that the interpreter's flush at exit does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -16,8 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from anywherevla.config import AnywhereVLAConfig, apply_overrides
 from anywherevla.mission.map_picture import draw_mission_map
-from anywherevla.mission.mission import Mission, MissionConfig
+from anywherevla.mission.mission import Mission
 from anywherevla.mission.progress import ProgressDisplay
 from anywherevla.task import NamedRoom, TaskGraph
 
@@ -45,6 +46,7 @@ class SimSession:
     radius_m: float
     robot: object
     mission: Mission
+    config: AnywhereVLAConfig
     pose_errors_m: list[float] = field(default_factory=list)
 
     def close(self) -> None:
@@ -55,20 +57,34 @@ class SimSession:
 def open_session(
     world: str = "apartment",
     seed: int | None = 0,
-    radius_m: float = 5.0,
-    policy: str = "scripted",
-    pose_source: str = "kiss_icp+wheel",
-    config: MissionConfig | None = None,
+    radius_m: float | None = None,
+    policy: str | None = None,
+    pose_source: str | None = None,
+    config: AnywhereVLAConfig | None = None,
     progress: ProgressDisplay | None = None,
 ) -> SimSession:
-    """Connect a simulated HermesBot in ``world`` and its mission. With a ``seed``, the objects are placed at
-    random within ``radius_m`` of the start (the paper's trials); with None, as the world file puts them."""
+    """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
+
+    ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
+    ``mission.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a ``seed``, the objects
+    are placed at random within R_e of the start (the paper's trials); with None, as the world file puts them.
+    """
     from anywherevla.navigation.localization import make_pose_source
-    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
+    from anywherevla.navigation.mapping.mapper import Mapper
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
 
+    overrides: dict = {}
+    if radius_m is not None:
+        overrides["mission"] = {"exploration_radius_m": radius_m}
+    if policy is not None:
+        overrides["policy"] = {"path": policy}
+    if pose_source is not None:
+        overrides["localization"] = {"source": pose_source}
+    config = apply_overrides(config if config is not None else AnywhereVLAConfig(), overrides)
+    radius_m = config.mission.exploration_radius_m
+    policy = config.policy.path
     scripted = policy == "scripted"
     if not scripted and not Path(policy).exists():
         raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
@@ -76,26 +92,28 @@ def open_session(
     robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
     robot.connect()
     sim = robot.simulation
-    mapper = Mapper(robot, SimulatedDetector(sim), make_pose_source(pose_source, robot), [], MapperConfig())
+    localization = config.localization
+    pose = make_pose_source(localization.source, robot, localization)
+    mapper = Mapper(robot, SimulatedDetector(sim), pose, [], config.mapper)
 
     if scripted:
         from anywherevla.policies.scripted import ScriptedGraspPolicy
 
         def policy_factory(r):
-            return ScriptedGraspPolicy(r, mapper.detector)
+            return ScriptedGraspPolicy(r, mapper.detector, config.policy.scripted)
     else:
         from anywherevla.policies.smolvla import LeRobotPolicyRunner
 
-        runner = LeRobotPolicyRunner.for_robot(policy, robot)
+        runner = LeRobotPolicyRunner.for_robot(
+            policy, robot, config.policy.device, n_action_steps=config.policy.n_action_steps
+        )
 
         def policy_factory(r):
             return runner
 
-    config = config or MissionConfig()
-    config.exploration_radius_m = radius_m
     start = start_pose_in_world(sim)
     rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
-    session = SimSession(world, seed, radius_m, robot, None)  # type: ignore[arg-type]
+    session = SimSession(world, seed, radius_m, robot, None, config)  # type: ignore[arg-type]
 
     def on_tick(mission: Mission) -> None:
         believed = odometry_to_world(sim, mission.mapper.pose)
@@ -104,7 +122,7 @@ def open_session(
         if progress is not None:
             progress(mission)
 
-    session.mission = Mission(robot, mapper, policy_factory, config, rooms, on_tick=on_tick)
+    session.mission = Mission(robot, mapper, policy_factory, config.mission, rooms, on_tick=on_tick)
     return session
 
 

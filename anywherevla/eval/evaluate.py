@@ -170,15 +170,19 @@ def failed_record(spec: EpisodeSpec, reason: str, wall_s: float) -> dict:
 
 
 # ----- one episode, in a worker process ------------------------------------------------------------------------
-def run_episode(spec: EpisodeSpec, maps_dir: Path | None = None) -> dict:
-    """One episode in this process: a fresh session, the command, the judged report (plus the plan's fields)."""
+def run_episode(spec: EpisodeSpec, maps_dir: Path | None = None, config=None) -> dict:
+    """One episode in this process: a fresh session set up by ``config`` (an :class:`AnywhereVLAConfig`;
+    default the defaults) with the spec's radius, policy and pose source, the command, the judged report
+    (plus the plan's fields)."""
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.sim.world import load_world
     from anywherevla.task import parse_instruction
 
     world = load_world(spec.world)
     graph = parse_instruction(spec.instruction, room_names=[room.name for room in world.rooms])
-    session = open_session(spec.world, spec.seed, spec.radius_m, spec.policy, pose_source=spec.pose_source)
+    session = open_session(
+        spec.world, spec.seed, spec.radius_m, spec.policy, pose_source=spec.pose_source, config=config
+    )
     try:
         report = run_instruction(session, graph, None if maps_dir is None else Path(maps_dir) / spec.name)
     finally:
@@ -187,7 +191,7 @@ def run_episode(spec: EpisodeSpec, maps_dir: Path | None = None) -> dict:
     return report
 
 
-def _worker(spec_fields: dict, conn, log_path: str, maps_dir: str | None) -> None:
+def _worker(spec_fields: dict, conn, log_path: str, maps_dir: str | None, config) -> None:
     """Entry point of a worker process: output to its log file, the report (or the error) down the pipe.
     Ctrl-C is the parent's to handle (it stops the workers and keeps what was recorded)."""
     import signal
@@ -198,7 +202,7 @@ def _worker(spec_fields: dict, conn, log_path: str, maps_dir: str | None) -> Non
     os.dup2(log.fileno(), 2)
     spec = EpisodeSpec(**spec_fields)
     try:
-        report = run_episode(spec, None if maps_dir is None else Path(maps_dir))
+        report = run_episode(spec, None if maps_dir is None else Path(maps_dir), config)
         conn.send(("ok", report))
     except BaseException as err:  # noqa: BLE001 (any failure is the episode's, reported to the parent)
         traceback.print_exc()
@@ -230,9 +234,11 @@ def run_evaluation(
     timeout_s: float = DEFAULT_TIMEOUT_S,
     show_progress: bool = True,
     save_maps: bool = False,
+    config=None,
 ) -> list[dict]:
-    """Run every planned episode not yet in ``out_dir/episodes.jsonl`` in ``workers`` processes and return
-    the records of the plan (the earlier ones included)."""
+    """Run every planned episode not yet in ``out_dir/episodes.jsonl`` in ``workers`` processes, each set up
+    by ``config`` (an :class:`AnywhereVLAConfig`, sent to the workers; default the defaults), and return the
+    records of the plan (the earlier ones included)."""
     import multiprocessing as mp
     from multiprocessing.connection import wait
 
@@ -264,7 +270,9 @@ def run_evaluation(
                     log_path = out_dir / "logs" / f"{spec.name}.log"
                     maps = str(out_dir / "episodes") if save_maps else None
                     proc = ctx.Process(
-                        target=_worker, args=(asdict(spec), sender, str(log_path), maps), name=f"eval-{spec.name}"
+                        target=_worker,
+                        args=(asdict(spec), sender, str(log_path), maps, config),
+                        name=f"eval-{spec.name}",
                     )
                     with _thread_limits(threads):
                         proc.start()

@@ -1,4 +1,8 @@
 import json
+import subprocess
+import sys
+
+import pytest
 
 from anywherevla.cli import main
 
@@ -37,3 +41,15 @@ def test_tour_writes_its_picture(tmp_path):
     assert (tmp_path / "tour.png").stat().st_size > 50_000
     report = json.loads((tmp_path / "tour.json").read_text())
     assert report["scans"] >= 150 and report["distance_m"] > 1.0
+
+
+@pytest.mark.parametrize("argv", [["parse", "find the bottle"], ["config"]])
+def test_a_closed_pipe_ends_quietly(argv):
+    # The reader is gone before the command writes (as `anywherevla config | head -3` once head is done)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "anywherevla.cli", *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    proc.stdout.close()
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err.decode()
+    assert b"Traceback" not in err and b"BrokenPipeError" not in err, err.decode()

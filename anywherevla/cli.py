@@ -235,7 +235,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from anywherevla.eval.bench import print_table, run_bench
+    from anywherevla.eval.bench import run_bench
+    from anywherevla.eval.bench_table import print_table
 
     if args.repetitions < 1:
         print(f"anywherevla: --repetitions must be >= 1, got {args.repetitions}", file=sys.stderr)

@@ -14,7 +14,7 @@ import json
 import os
 from pathlib import Path
 
-from anywherevla.eval.bench import frontier_selection_samples, lab_frontier_grid
+from anywherevla.eval.scenes import frontier_selection_samples, lab_frontier_grid
 from anywherevla.eval.timing import latency_stats
 
 

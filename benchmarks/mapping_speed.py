@@ -19,7 +19,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(var, "1")
 
-from anywherevla.eval.bench import (  # noqa: E402
+from anywherevla.eval.scenes import (  # noqa: E402
     aggregation_samples,
     aggregation_store,
     grid_update_samples,

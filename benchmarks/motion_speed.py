@@ -26,14 +26,8 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 
-from anywherevla.eval.bench import (  # noqa: E402
-    across_map,
-    cold_plan_samples,
-    follower_samples,
-    timed,
-    world_snapshot,
-)
-from anywherevla.eval.timing import latency_stats  # noqa: E402
+from anywherevla.eval.scenes import across_map, cold_plan_samples, follower_samples, world_snapshot  # noqa: E402
+from anywherevla.eval.timing import latency_stats, timed  # noqa: E402
 
 
 def main() -> None:

@@ -20,7 +20,7 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "TBB_N
     os.environ.setdefault(var, "1")
 
 
-from anywherevla.eval.bench import lidar_scan_samples  # noqa: E402
+from anywherevla.eval.scenes import lidar_scan_samples  # noqa: E402
 from anywherevla.eval.timing import latency_stats  # noqa: E402
 
 

@@ -4,10 +4,11 @@ Training. LeRobot builds the optimizer and the learning-rate schedule from the *
 whenever ``use_policy_training_preset`` is on (its default): `TrainPipelineConfig.validate()` replaces
 ``cfg.optimizer`` / ``cfg.scheduler`` with ``policy.get_optimizer_preset()`` /
 ``policy.get_scheduler_preset()``, so ``--optimizer.lr`` and friends are dropped without a word. The
-recipe (configs/smolvla_hermesbot.yaml) therefore sets ``policy.optimizer_*`` / ``policy.scheduler_*``,
-which also override what a pretrained checkpoint's config.json carries. `compose_train_args` merges the
-recipe under the user's command line, `make_train_config` parses and validates the result exactly as
-`lerobot-train` does, and `train_main` runs LeRobot's own training loop on it (train.py is a thin shell).
+recipe (``recipes/smolvla_hermesbot.yaml`` beside this module) therefore sets ``policy.optimizer_*`` /
+``policy.scheduler_*``, which also override what a pretrained checkpoint's config.json carries.
+`compose_train_args` merges the recipe under the user's command line, `make_train_config` parses and
+validates the result exactly as `lerobot-train` does, and `train_main` runs LeRobot's own training loop on
+it (train.py is a thin shell).
 
 Inference. `LeRobotPolicyRunner` loads any LeRobot policy checkpoint with its saved pre/post
 processors and turns one robot observation (``<motor>.pos`` floats and HxWx3 camera images) plus the
@@ -38,7 +39,7 @@ from anywherevla.robots.hermesbot_description import MOTORS
 logger = logging.getLogger(__name__)
 
 # The recipe's home in a source checkout (train.py's default).
-DEFAULT_RECIPE = Path(__file__).resolve().parents[2] / "configs" / "smolvla_hermesbot.yaml"
+DEFAULT_RECIPE = Path(__file__).resolve().parent / "recipes" / "smolvla_hermesbot.yaml"
 
 # The paper's control rate for the arm (its data set is 15 fps).
 CONTROL_FPS = 15

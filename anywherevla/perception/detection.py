@@ -20,14 +20,6 @@ class Detection:
     score: float
     box_xyxy: tuple[float, float, float, float]
 
-    @property
-    def width_px(self) -> float:
-        return self.box_xyxy[2] - self.box_xyxy[0]
-
-    @property
-    def height_px(self) -> float:
-        return self.box_xyxy[3] - self.box_xyxy[1]
-
 
 @runtime_checkable
 class Detector(Protocol):

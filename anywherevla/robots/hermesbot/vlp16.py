@@ -123,10 +123,6 @@ class VLP16:
 
     # ----- lifecycle --------------------------------------------------------------------------------
     @property
-    def is_running(self) -> bool:
-        return self._thread is not None
-
-    @property
     def address(self) -> tuple[str, int]:
         """The local (host, port) the receiver listens on."""
         if self._socket is None:

@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Record demonstrations into a LeRobotDataset (a thin wrapper over `lerobot-record`).
 
-Takes `lerobot-record`'s options (`python record.py --help` prints them). Importing `anywherevla` first
+Takes `lerobot-record`'s options (`python record.py --help` prints them). Importing `anywherevla.lerobot_types`
 registers the project's types (robots `hermesbot`, `hermesbot_sim`, teleoperators `hermesbot_teleop`,
 `hermesbot_expert`, the `pattern` camera), so no `--*.discover_packages_path` is needed. Where the
 command line (or a `--config_path` file) does not set them, the paper's defaults apply:
@@ -89,7 +89,7 @@ def with_paper_defaults(args: list[str]) -> list[str]:
 def main() -> None:
     from lerobot.scripts import lerobot_record
 
-    import anywherevla  # noqa: F401  (registers the project's LeRobot types)
+    import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
     from anywherevla.sim.hermesbot_expert import install_record_hook
 
     install_record_hook()

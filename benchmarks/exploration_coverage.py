@@ -28,7 +28,7 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.ground_truth import camera_coverage
     from anywherevla.sim.truth_pose import start_pose_in_world
-    from anywherevla.sim.world import OBJECT_CLASSES
+    from anywherevla.vocabulary import OBJECT_CLASSES
 
     robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=[]))
     robot.connect()

@@ -1,5 +1,5 @@
-"""LeRobot plugin name for HermesBot: importing it imports ``anywherevla``, which registers the robot
-``hermesbot`` and the project's other LeRobot types.
+"""LeRobot plugin name for HermesBot: importing it registers the robot ``hermesbot`` and the project's other
+LeRobot types (:mod:`anywherevla.lerobot_types`).
 
 LeRobot's command-line tools import every installed distribution whose name starts with
 ``lerobot_robot_`` (``register_third_party_plugins``) before they parse their arguments. This
@@ -9,7 +9,7 @@ distribution is that name, so tools that do not read ``--robot.discover_packages
     pip install -e lerobot_robot_hermesbot --no-deps
 """
 
-import anywherevla  # noqa: F401  (registers the types)
+import anywherevla.lerobot_types  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBot, HermesBotConfig, HermesBotTeleop, HermesBotTeleopConfig
 
 __all__ = ["HermesBot", "HermesBotConfig", "HermesBotTeleop", "HermesBotTeleopConfig"]

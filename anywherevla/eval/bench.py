@@ -638,7 +638,7 @@ def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[
     from anywherevla.navigation.motion.navigator import Navigator
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
-    from anywherevla.sim.world import OBJECT_CLASSES
+    from anywherevla.vocabulary import OBJECT_CLASSES
 
     robot = HermesBotSim(HermesBotSimConfig(world="apartment", seed=0, camera_names=[]))
     robot.connect()

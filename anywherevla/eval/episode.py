@@ -215,10 +215,10 @@ def _in_box(sim, graph) -> bool:
 def _within_radius(sim, truth_index, true_start, radius_m: float) -> bool:
     """The target lies within R_e of the start the way World.randomized places objects: the nearest point of
     the footprint of the furniture it stands on within R_e (a bottle at the far end of a long counter counts)."""
-    from anywherevla.sim.world import _distance_to_polygon
+    from anywherevla.sim.plane_geometry import distance_to_polygon
 
     support = sim.world.furniture_by_name(sim.world.objects[truth_index].on)
-    return _distance_to_polygon(np.array([true_start.x, true_start.y]), support.footprint()) <= radius_m
+    return distance_to_polygon(np.array([true_start.x, true_start.y]), support.footprint()) <= radius_m
 
 
 def _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start) -> dict:

@@ -17,13 +17,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
 
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
-from anywherevla.robots.arm_kinematics import ReachModel
 from anywherevla.robots.interface import Pose2D
+
+if TYPE_CHECKING:
+    from anywherevla.robots.arm_kinematics import ReachModel
 
 
 @dataclass
@@ -74,6 +77,8 @@ _DEFAULT_REACH: ReachModel | None = None
 def default_reach_model() -> ReachModel:
     global _DEFAULT_REACH
     if _DEFAULT_REACH is None:
+        from anywherevla.robots.arm_kinematics import ReachModel  # MuJoCo and mink, loaded on first use
+
         _DEFAULT_REACH = ReachModel()
     return _DEFAULT_REACH
 

@@ -226,7 +226,7 @@ def make_train_config(argv: Sequence[str], recipe_path: str | Path | None = DEFA
 
     `recipe_path=None` uses no recipe (plain `lerobot-train` semantics, plus the decay-steps default).
     """
-    import anywherevla  # noqa: F401  (registers the project's LeRobot types)
+    import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
 
     recipe = load_recipe(recipe_path) if recipe_path is not None else None
     return _parse_train_config(compose_train_args(argv, recipe))
@@ -265,7 +265,7 @@ def train_main(argv: Sequence[str] | None = None, recipe_path: str | Path | None
     from lerobot.scripts.lerobot_train import train
     from lerobot.utils.import_utils import register_third_party_plugins
 
-    import anywherevla  # noqa: F401  (registers the project's LeRobot types)
+    import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
 
     register_third_party_plugins()
     try:

@@ -1,7 +1,9 @@
 """The simulated HermesBot: world files, the MuJoCo model, sensor models, the `hermesbot_sim` robot and the
 `hermesbot_expert` teleoperator.
 
-Only this package and the evaluation may read the simulator's truth.
+Importing the package registers its LeRobot types: the robot ``hermesbot_sim``, the teleoperator
+``hermesbot_expert`` and the environment ``hermesbot_pickplace``. Only this package and the evaluation may
+read the simulator's truth.
 """
 
 from anywherevla.sim.config_hermesbot_expert import HermesBotExpertConfig

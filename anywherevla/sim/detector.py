@@ -8,7 +8,7 @@ objects' and the camera's true poses. Mission code sees only the ``Detector`` in
 What a real open-vocabulary detector (OWLv2, Grounding DINO) does on household objects, and this one imitates:
 
 - it finds what it is asked for by free text ("mug", "water bottle", "red apples"); the text is matched to the
-  simulator's object classes through the shared vocabulary (:mod:`anywherevla.task.vocabulary`), plurals and
+  simulator's object classes through the shared vocabulary (:mod:`anywherevla.vocabulary`), plurals and
   case folded, and a colour word in the text ("green bottle") must match the object's colour;
 - it misses more objects the farther they are (a logit-linear curve through two named points, see
   :class:`SimulatedDetectorConfig`) and the more they are occluded (visible fraction of the projected area);
@@ -43,7 +43,7 @@ from anywherevla.perception.detectors import check_class_names, check_rgb_image
 from anywherevla.robots.interface import CameraFrame
 from anywherevla.sim.model import nav_camera_intrinsics
 from anywherevla.sim.simulator import HermesBotSimulation
-from anywherevla.task.vocabulary import CLASS_SYNONYMS, parse_class_name
+from anywherevla.vocabulary import CLASS_SYNONYMS, parse_class_name
 
 NAV_CAMERA = "nav"
 

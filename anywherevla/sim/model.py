@@ -30,7 +30,8 @@ from anywherevla.robots.hermesbot_description import (
     arm_actuators,
     arm_body,
 )
-from anywherevla.sim.world import COLORS, FURNITURE_TYPES, OBJECT_CLASSES, World
+from anywherevla.sim.world_model import World
+from anywherevla.vocabulary import COLORS, FURNITURE_TYPES, OBJECT_CLASSES
 
 # VLA and navigation cameras: 640x480. The D435i depth imager's field of view is 87 x 58 deg.
 CAMERA_WIDTH, CAMERA_HEIGHT = 640, 480

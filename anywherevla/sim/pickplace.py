@@ -19,7 +19,9 @@ from anywherevla.navigation.approach import ApproachConfig, approach_pose
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
 from anywherevla.robots.hermesbot_description import HermesBotGeometry
 from anywherevla.sim.ground_truth import floor_grid
-from anywherevla.sim.world import ROBOT_RADIUS_M, RobotStart, World, WorldError, _distance_to_polygon
+from anywherevla.sim.plane_geometry import distance_to_polygon
+from anywherevla.sim.world_error import WorldError
+from anywherevla.sim.world_model import ROBOT_RADIUS_M, RobotStart, World
 
 # Surfaces the scene puts the target on: the paper's trials picked from tables, at heights where the
 # SO-101 on HermesBot's 0.62 m deck makes a side grasp (a 0.45 m coffee table is below its reach).
@@ -105,7 +107,7 @@ def clearance_m(world: World, xy) -> float:
     for wall in world.walls():
         c, h = wall.box()
         corners.append(np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * h + c)
-    return min(_distance_to_polygon(np.asarray(xy, dtype=float), poly) for poly in corners)
+    return min(distance_to_polygon(np.asarray(xy, dtype=float), poly) for poly in corners)
 
 
 def object_in_box(simulation, index: int, geometry: HermesBotGeometry | None = None) -> bool:

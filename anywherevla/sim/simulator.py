@@ -21,7 +21,7 @@ from anywherevla.sim.sensors import (
     mujoco_camera_to_optical,
     noisy_depth,
 )
-from anywherevla.sim.world import ROBOT_RADIUS_M, World
+from anywherevla.sim.world_model import ROBOT_RADIUS_M, World
 
 
 class HermesBotSimulation:

@@ -22,7 +22,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from anywherevla.robots.interface import angle_wrap
 from anywherevla.sim.ground_truth import floor_grid
-from anywherevla.sim.world import ROBOT_RADIUS_M, WALL_THICKNESS_M, World
+from anywherevla.sim.walls import WALL_THICKNESS_M
+from anywherevla.sim.world_model import ROBOT_RADIUS_M, World
 
 GRID_RESOLUTION_M = 0.1
 CLEARANCE_M = ROBOT_RADIUS_M + 0.12

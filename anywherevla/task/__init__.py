@@ -1,11 +1,20 @@
 """Language -> task graph, and grounding the graph's target in the semantic map.
 
 - :func:`parse_instruction` (``parser.py``): an instruction -> :class:`TaskGraph` (``graph.py``), or a
-  :class:`TaskParseError` saying what was not understood and giving an instruction that works;
+  :class:`TaskParseError` (``parse_errors.py``) saying what was not understood and giving an instruction that
+  works; the parser reads tokens and clauses (``clause_reader.py``, word tables in ``lexicon.py``) and builds
+  the graph from them (``graph_builder.py``);
 - :class:`Grounder` (``grounding.py``): which mapped object is the one the instruction means, from its class,
-  colour and relations (on a furniture type or the floor, in a room, near an object or furniture);
-- ``vocabulary.py``: the words for object classes, colours, furniture and rooms, shared with the detectors.
+  colour and relations (on a furniture type or the floor, in a room, near an object or furniture), with the
+  furniture types' priors in ``support.py``.
+
+The words for object classes, colours, furniture and rooms are the project's vocabulary
+(:mod:`anywherevla.vocabulary`); the parser and the grounder take the object classes as an argument. The
+package needs neither the simulator nor a learning framework. The parser needs only the standard library; the
+grounding reads the map's grids with NumPy and SciPy, so its names are imported when first used.
 """
+
+import importlib
 
 from anywherevla.task.graph import (
     ApproachNode,
@@ -19,15 +28,6 @@ from anywherevla.task.graph import (
     TaskGraph,
     TaskNode,
 )
-from anywherevla.task.grounding import (
-    CandidateCheck,
-    Grounder,
-    GroundingConfig,
-    GroundingResult,
-    NamedRoom,
-    SupportEstimate,
-    SupportPrior,
-)
 from anywherevla.task.parser import (
     InstructionParser,
     ParserConfig,
@@ -35,6 +35,14 @@ from anywherevla.task.parser import (
     TaskParseError,
     parse_instruction,
 )
+
+# Names imported on first use -> their module
+_GROUNDING_NAMES = {
+    **dict.fromkeys(
+        ["CandidateCheck", "Grounder", "GroundingConfig", "GroundingResult", "NamedRoom"], "anywherevla.task.grounding"
+    ),
+    **dict.fromkeys(["SupportEstimate", "SupportPrior"], "anywherevla.task.support"),
+}
 
 __all__ = [
     "ApproachNode",
@@ -60,3 +68,16 @@ __all__ = [
     "TaskParseError",
     "parse_instruction",
 ]
+
+
+def __getattr__(name: str):
+    module = _GROUNDING_NAMES.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -25,18 +25,22 @@ was taken or not.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import ndimage
 
 from anywherevla.navigation.approach import ApproachConfig, support_surface
-from anywherevla.navigation.mapping.grids import OCCUPIED, GridSnapshot
-from anywherevla.navigation.mapping.semantic_map import SemanticObject
-from anywherevla.sim.world import FURNITURE_TYPES
+from anywherevla.navigation.mapping.grids import OCCUPIED
 from anywherevla.task.graph import Relation, TargetObject
-from anywherevla.task.vocabulary import normalize_text, parse_class_name, room_matches
+from anywherevla.task.support import SupportEstimate, SupportPrior, default_support_priors, footprint_sides
+from anywherevla.vocabulary import FURNITURE_TYPES, known_object_classes, normalize_text, parse_class_name, room_matches
+
+if TYPE_CHECKING:
+    from anywherevla.navigation.mapping.grids import GridSnapshot
+    from anywherevla.navigation.mapping.semantic_map import SemanticObject
 
 
 @dataclass(frozen=True)
@@ -64,46 +68,6 @@ class NamedRoom:
         """A world file's room (``sim.world.Room``), shifted by ``offset_xy`` (world -> map translation)."""
         dx, dy = offset_xy
         return cls(room.name, (room.min[0] + dx, room.min[1] + dy), (room.max[0] + dx, room.max[1] + dy))
-
-
-@dataclass(frozen=True)
-class SupportPrior:
-    """What a furniture type looks like to the robot: the height of its top (where objects rest) and the
-    short and long sides of its footprint in the occupancy grid."""
-
-    top_height_range_m: tuple[float, float]
-    footprint_short_side_range_m: tuple[float, float]
-    footprint_long_side_range_m: tuple[float, float]
-
-    def __post_init__(self):
-        for name in ("top_height_range_m", "footprint_short_side_range_m", "footprint_long_side_range_m"):
-            lo, hi = getattr(self, name)
-            if not 0 <= lo <= hi:
-                raise ValueError(f"SupportPrior.{name} must be 0 <= low <= high, got {(lo, hi)}")
-
-
-def default_support_priors() -> dict[str, SupportPrior]:
-    """Priors for the simulator's furniture types, from everyday furniture and the built-in worlds' sizes.
-
-    Tops: coffee tables 0.40-0.50 m, dining tables and desks 0.72-0.78 m, kitchen counters 0.86-0.94 m.
-    Footprints are measured on the grid, which clips the surface to the approach's search radius (1.2 m)
-    and reads furniture against a wall with the wall cells behind it (up to 0.3 m deeper): the long sides'
-    upper bounds are therefore loose. On a mapping route through the built-in apartment (simulated LiDAR,
-    depth camera and detector) every object's measured support fitted its furniture's type: bottoms at
-    0.75-0.77 m on the tables and desk (footprints 0.80-0.88 x 1.28-1.36 m), 0.90-0.91 m on the counter
-    (0.80-0.94 x 1.92-2.35 m, clipped), 0.46 m on the coffee table, 0.80 m on the hall cabinet (0.56 x 1.36 m).
-    """
-    inf = math.inf
-    return {
-        "table": SupportPrior((0.38, 0.80), (0.50, 1.60), (0.50, inf)),
-        "desk": SupportPrior((0.68, 0.80), (0.50, 1.00), (0.90, inf)),
-        "counter": SupportPrior((0.84, 0.96), (0.55, 1.00), (1.00, inf)),
-        "shelf": SupportPrior((0.25, 1.90), (0.25, 0.50), (0.60, inf)),
-        "cabinet": SupportPrior((0.45, 0.90), (0.30, 0.70), (0.60, inf)),
-        "chair": SupportPrior((0.40, 0.95), (0.35, 0.65), (0.35, 0.70)),
-        "sofa": SupportPrior((0.35, 0.85), (0.70, 1.10), (0.90, inf)),
-        "bed": SupportPrior((0.40, 0.70), (1.00, 2.20), (1.80, inf)),
-    }
 
 
 @dataclass
@@ -148,39 +112,6 @@ class GroundingConfig:
                 f"GroundingConfig.supports: unknown furniture types {sorted(unknown)}; "
                 f"known: {', '.join(FURNITURE_TYPES)}"
             )
-
-
-@dataclass(frozen=True)
-class SupportEstimate:
-    """What holds an object up, as measured: its bottom height and the footprint of the surface under it."""
-
-    bottom_height_m: float
-    on_floor: bool
-    surface_found: bool
-    footprint_short_side_m: float | None = None
-    footprint_long_side_m: float | None = None
-    furniture_types: tuple[str, ...] = ()  # the types whose priors this fits
-
-    def describe(self) -> str:
-        if self.on_floor:
-            return f"bottom at {self.bottom_height_m:.2f} m: on the floor"
-        surface = (
-            f"surface {self.footprint_short_side_m:.2f} x {self.footprint_long_side_m:.2f} m"
-            if self.surface_found
-            else "no support surface in the grid"
-        )
-        fits = ", ".join(self.furniture_types) or "no furniture type"
-        return f"bottom at {self.bottom_height_m:.2f} m, {surface}: fits {fits}"
-
-    def to_dict(self) -> dict:
-        return {
-            "bottom_height_m": round(self.bottom_height_m, 3),
-            "on_floor": self.on_floor,
-            "surface_found": self.surface_found,
-            "footprint_short_side_m": _round(self.footprint_short_side_m),
-            "footprint_long_side_m": _round(self.footprint_long_side_m),
-            "furniture_types": list(self.furniture_types),
-        }
 
 
 @dataclass(frozen=True)
@@ -251,7 +182,8 @@ class Grounder:
     there is one. rooms: the room layout in the map frame (empty: "in the kitchen" cannot be satisfied).
     objects_fn: the semantic map's objects (e.g. ``semantic_map.objects``), needed for "near <object>";
     :meth:`choose` uses the objects it is given when there is none. The detector must be asked for every
-    name in ``TaskGraph.detector_queries`` so the map holds the reference objects too.
+    name in ``TaskGraph.detector_queries`` so the map holds the reference objects too. object_classes: the
+    classes a map object's name is read as (the parser's; None: the vocabulary's built-in classes).
     """
 
     def __init__(
@@ -260,11 +192,13 @@ class Grounder:
         rooms: Sequence[NamedRoom] = (),
         config: GroundingConfig | None = None,
         objects_fn: Callable[[], Sequence[SemanticObject]] | None = None,
+        object_classes: Iterable[str] | None = None,
     ):
         self.grid_snapshot_fn = grid_snapshot_fn
         self.rooms = tuple(rooms)
         self.config = config or GroundingConfig()
         self.objects_fn = objects_fn
+        self.object_classes = known_object_classes(object_classes)
         c = self.config
         self._surface_config = ApproachConfig(
             surface_search_radius_m=c.surface_search_radius_m,
@@ -340,7 +274,7 @@ class Grounder:
         )
 
     def _class_and_color(self, target: TargetObject, obj: SemanticObject) -> tuple[bool, str]:
-        cls, color = _class_of(obj)
+        cls, color = self._class_of(obj)
         if cls != target.class_name:
             return False, f"a {target.class_name}: it is mapped as '{obj.class_name}'"
         if target.color is None:
@@ -392,7 +326,7 @@ class Grounder:
         for other in ctx.objects:
             if other.id == obj.id or other.confidence < self.config.reference_min_confidence:
                 continue
-            cls, color = _class_of(other)
+            cls, color = self._class_of(other)
             if cls != relation.reference:
                 continue
             if relation.reference_color is not None and color != relation.reference_color:
@@ -500,26 +434,13 @@ class Grounder:
     def _room_list(self) -> str:
         return ", ".join(r.name for r in self.rooms) or "none given"
 
+    def _class_of(self, obj: SemanticObject) -> tuple[str | None, str | None]:
+        """The map object's class and colour, read from its name; a name of no known class is its own class."""
+        cls, color = parse_class_name(obj.class_name, self.object_classes)
+        return (cls if cls is not None else normalize_text(obj.class_name)), color
+
     def _same_class(self, target: TargetObject, obj: SemanticObject) -> bool:
-        return _class_of(obj)[0] == target.class_name
-
-
-def footprint_sides(cells_xy: np.ndarray, resolution_m: float) -> tuple[float, float]:
-    """(short, long) sides in metres of the minimum-area rectangle around grid cells (their centres, (K, 2)),
-    each cell counted whole."""
-    angles = np.radians(np.arange(0.0, 90.0, 1.0))
-    c, s = np.cos(angles), np.sin(angles)
-    u = cells_xy[:, 0, None] * c + cells_xy[:, 1, None] * s
-    v = -cells_xy[:, 0, None] * s + cells_xy[:, 1, None] * c
-    width, height = u.max(0) - u.min(0), v.max(0) - v.min(0)
-    k = int(np.argmin(width * height))
-    sides = sorted((float(width[k]) + resolution_m, float(height[k]) + resolution_m))
-    return sides[0], sides[1]
-
-
-def _class_of(obj: SemanticObject) -> tuple[str | None, str | None]:
-    cls, color = parse_class_name(obj.class_name)
-    return (cls if cls is not None else normalize_text(obj.class_name)), color
+        return self._class_of(obj)[0] == target.class_name
 
 
 def _bottom_height(obj: SemanticObject) -> float:
@@ -528,7 +449,3 @@ def _bottom_height(obj: SemanticObject) -> float:
 
 def _within(value: float, bounds: tuple[float, float], tolerance: float) -> bool:
     return bounds[0] - tolerance <= value <= bounds[1] + tolerance
-
-
-def _round(x: float | None) -> float | None:
-    return None if x is None else round(x, 3)

@@ -6,9 +6,10 @@ import pytest
 from anywherevla.navigation.approach import ApproachConfig, approach_pose
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot, NavigationGrids
 from anywherevla.robots.arm_kinematics import ArmKinematics
+from anywherevla.sim.plane_geometry import distance_to_polygon
 from anywherevla.sim.simulator import HermesBotSimulation
 from anywherevla.sim.tour import free_space_grid
-from anywherevla.sim.world import _distance_to_polygon, load_world
+from anywherevla.sim.world import load_world
 
 RES = 0.08
 
@@ -108,7 +109,7 @@ def test_approach_poses_put_table_objects_in_reach(world_name):
         result = approach_pose(estimate, grid)
         assert result.success, f"{world_name} seed {seed} {obj.cls} on {obj.on}: {result.reason}"
         base = np.array([result.pose.x, result.pose.y])
-        gap = _distance_to_polygon(base, table.footprint())
+        gap = distance_to_polygon(base, table.footprint())
         assert gap > 0.25, f"{world_name} seed {seed}: base {base} {gap:.3f} m from {table.name}"  # chassis radius
         c, s = math.cos(result.pose.yaw), math.sin(result.pose.yaw)
         rel = truth - np.array([*base, 0.0])

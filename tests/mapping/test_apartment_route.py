@@ -9,7 +9,7 @@ from anywherevla.sim import HermesBotSim, HermesBotSimConfig
 from anywherevla.sim.detector import SimulatedDetector
 from anywherevla.sim.tour import follow_path, free_space_grid, look_around, plan_path, room_order, room_viewpoint
 from anywherevla.sim.truth_pose import SimTruthPoseSource, start_pose_in_world
-from anywherevla.sim.world import OBJECT_CLASSES
+from anywherevla.vocabulary import OBJECT_CLASSES
 
 
 def test_route_through_apartment_maps_what_the_camera_saw():

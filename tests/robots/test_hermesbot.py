@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from lerobot.robots import make_robot_from_config
 
-import anywherevla  # noqa: F401  (registers the types)
+import anywherevla.lerobot_types  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBot, HermesBotConfig, PatternCameraConfig
 from anywherevla.robots.hermesbot.config_hermesbot import ModbusBaseConfig, VLP16Config
 from anywherevla.robots.hermesbot_description import MOTORS

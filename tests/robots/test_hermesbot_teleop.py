@@ -4,7 +4,7 @@ keys fed as key events into its queue (where LeRobot's keyboard listener puts th
 import pytest
 from lerobot.teleoperators import make_teleoperator_from_config
 
-import anywherevla  # noqa: F401  (registers the types)
+import anywherevla.lerobot_types  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBotTeleop, HermesBotTeleopConfig
 from anywherevla.robots.hermesbot.config_hermesbot_teleop import BaseKeysConfig
 from anywherevla.robots.hermesbot_description import MOTORS

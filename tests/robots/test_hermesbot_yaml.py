@@ -7,7 +7,7 @@ from pathlib import Path
 import draccus
 from lerobot.scripts.lerobot_record import RecordConfig
 
-import anywherevla  # noqa: F401  (registers the types)
+import anywherevla.lerobot_types  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBotConfig, HermesBotTeleopConfig
 
 YAML = Path(__file__).resolve().parents[2] / "configs" / "hermesbot.yaml"

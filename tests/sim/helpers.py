@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from anywherevla.sim.world import OBJECT_CLASSES, World
+from anywherevla.sim.world import World
+from anywherevla.vocabulary import OBJECT_CLASSES
 
 
 def one_room_world(**extra) -> dict:

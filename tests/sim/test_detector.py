@@ -15,7 +15,8 @@ from anywherevla.sim.detector import (
     parse_class_name,
 )
 from anywherevla.sim.simulator import HermesBotSimulation
-from anywherevla.sim.world import OBJECT_CLASSES, parse_world
+from anywherevla.sim.world import parse_world
+from anywherevla.vocabulary import OBJECT_CLASSES
 from tests.sim.helpers import one_room_world
 
 TABLE = {"name": "t", "type": "table", "center": [3.6, 2.0], "size_m": [0.8, 0.8, 0.75]}

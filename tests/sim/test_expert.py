@@ -5,7 +5,7 @@ from anywherevla.policies.pick_place import base_frame
 from anywherevla.sim import HermesBotExpert, HermesBotExpertConfig, HermesBotSim, HermesBotSimConfig
 from anywherevla.sim.hermesbot_expert import bind_record_events
 from anywherevla.sim.pickplace import clearance_m, object_in_box
-from anywherevla.sim.world import ROBOT_RADIUS_M
+from anywherevla.sim.world_model import ROBOT_RADIUS_M
 
 
 @pytest.fixture

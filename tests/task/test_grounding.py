@@ -11,7 +11,7 @@ import pytest
 
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
-from anywherevla.sim.world import Room
+from anywherevla.sim.world_model import Room
 from anywherevla.task import parse_instruction
 from anywherevla.task.grounding import (
     Grounder,

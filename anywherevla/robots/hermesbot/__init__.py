@@ -1,5 +1,6 @@
 """The real HermesBot: LeRobot robot ``hermesbot``, its base drivers, the VLP-16 driver, the teleoperator
-``hermesbot_teleop`` (SO-101 leader arm plus base keys) and the ``pattern`` test camera."""
+``hermesbot_teleop`` (SO-101 leader arm plus base keys) and the ``pattern`` test camera. Importing the package
+registers these LeRobot types (their config modules do)."""
 
 from anywherevla.robots.hermesbot.config_hermesbot import HermesBotConfig
 from anywherevla.robots.hermesbot.config_hermesbot_teleop import HermesBotTeleopConfig

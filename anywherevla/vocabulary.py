@@ -1,9 +1,12 @@
-"""The words the robot understands: object classes, colours, furniture, rooms, and how free text maps to them.
+"""The project's words: object classes, colours, furniture types and rooms, and how free text maps to them.
 
-One vocabulary serves the instruction parser (:mod:`anywherevla.task.parser`), the grounding
-(:mod:`anywherevla.task.grounding`) and the simulated detector (which matches its free-text queries to the
-simulator's classes with :func:`parse_class_name`). The object classes, colours and furniture types themselves
-are the simulator's (:mod:`anywherevla.sim.world`); this module only names them in everyday English.
+It belongs to no layer. The instruction parser and the grounding (:mod:`anywherevla.task`), the simulator's
+worlds and detector (:mod:`anywherevla.sim`) and the evaluation read the same tables, so a world file, a
+detector's query and an instruction name things alike.
+
+The built-in object classes are the everyday objects the simulator builds and the SO-101 grasps. They are a
+default, not a limit: the parser and the grounding take the object classes as an argument, so that an
+open-vocabulary detector on the robot can look for anything it is given a name for.
 
 Matching is done on normalised text: lower case, punctuation removed, plurals made singular by rule.
 """
@@ -11,10 +14,52 @@ Matching is done on normalised text: lower case, punctuation removed, plurals ma
 from __future__ import annotations
 
 import re
+from collections.abc import Collection, Iterable
+from typing import Any
 
-from anywherevla.sim.world import COLORS, FURNITURE_TYPES, OBJECT_CLASSES
+# Furniture types. "support" types carry objects when a seed randomises a world; "legs" types are a top
+# slab on four legs (the LiDAR sees through under them), the others are solid blocks. The robot detects small
+# objects, not furniture: the grounding tells furniture types apart by the support surface's geometry.
+FURNITURE_TYPES: dict[str, dict[str, bool]] = {
+    "table": {"support": True, "legs": True},
+    "desk": {"support": True, "legs": True},
+    "shelf": {"support": True, "legs": False},
+    "counter": {"support": True, "legs": False},
+    "cabinet": {"support": True, "legs": False},
+    "chair": {"support": False, "legs": False},
+    "sofa": {"support": False, "legs": False},
+    "bed": {"support": False, "legs": False},
+}
 
-# Free-text names -> simulator object class. Every class also matches its own name. Phrases are matched on
+# The built-in object classes, with how the simulator builds them: primitive shape, size (cylinder: radius,
+# height; box: x, y, z; sphere: radius), mass (kg) and default colour. Sizes are those of everyday objects;
+# the bottle fits the SO-101 gripper.
+OBJECT_CLASSES: dict[str, dict[str, Any]] = {
+    "bottle": {"shape": "cylinder", "size_m": (0.033, 0.22), "mass_kg": 0.25, "color": "green"},
+    "cup": {"shape": "cylinder", "size_m": (0.040, 0.10), "mass_kg": 0.15, "color": "white"},
+    "can": {"shape": "cylinder", "size_m": (0.033, 0.12), "mass_kg": 0.20, "color": "red"},
+    "box": {"shape": "box", "size_m": (0.10, 0.07, 0.06), "mass_kg": 0.10, "color": "brown"},
+    "book": {"shape": "box", "size_m": (0.15, 0.22, 0.03), "mass_kg": 0.40, "color": "blue"},
+    "apple": {"shape": "sphere", "size_m": (0.04,), "mass_kg": 0.15, "color": "red"},
+    "bowl": {"shape": "cylinder", "size_m": (0.075, 0.06), "mass_kg": 0.25, "color": "white"},
+}
+
+# Colour names an instruction, a detector's query and a world file use, with the RGBA the simulator paints.
+COLORS: dict[str, tuple[float, float, float, float]] = {
+    "red": (0.85, 0.12, 0.10, 1.0),
+    "green": (0.10, 0.70, 0.20, 1.0),
+    "blue": (0.10, 0.25, 0.85, 1.0),
+    "yellow": (0.95, 0.85, 0.10, 1.0),
+    "orange": (0.95, 0.50, 0.05, 1.0),
+    "purple": (0.55, 0.20, 0.70, 1.0),
+    "white": (0.92, 0.92, 0.92, 1.0),
+    "black": (0.08, 0.08, 0.08, 1.0),
+    "gray": (0.50, 0.50, 0.50, 1.0),
+    "brown": (0.50, 0.32, 0.15, 1.0),
+    "pink": (0.95, 0.55, 0.70, 1.0),
+}
+
+# Free-text names -> built-in object class. Every class also matches its own name. Phrases are matched on
 # normalised text (lower case, singular, articles and colour words removed), longest word suffix first, so
 # "plastic water bottle" finds "water bottle" and "big mug" finds "mug".
 CLASS_SYNONYMS: dict[str, str] = {
@@ -73,7 +118,7 @@ CLASS_SYNONYMS: dict[str, str] = {
     "soup bowl": "bowl",
 }
 
-# Free-text names -> furniture type (sim.world.FURNITURE_TYPES). Every type also matches its own name.
+# Free-text names -> furniture type (FURNITURE_TYPES). Every type also matches its own name.
 FURNITURE_SYNONYMS: dict[str, str] = {
     "dining table": "table",
     "coffee table": "table",
@@ -113,7 +158,7 @@ FURNITURE_SYNONYMS: dict[str, str] = {
 # Free-text names -> room name as world files spell them (words joined by "_"). A room reference is matched
 # to the rooms of a layout by :func:`room_matches`, so "office" finds "office_a" and "corridor" finds
 # "corridor_north"; the rooms listed here are the usual ones, and a world's own room names are added at
-# parse time (:func:`anywherevla.task.parser.parse_instruction`'s ``room_names``).
+# parse time (:func:`anywherevla.task.parse_instruction`'s ``room_names``).
 ROOM_NAMES: dict[str, str] = {
     "kitchen": "kitchen",
     "kitchenette": "kitchenette",
@@ -181,18 +226,43 @@ def singular(word: str) -> str:
     return word
 
 
+def known_object_classes(classes: Iterable[str] | None = None) -> tuple[str, ...]:
+    """The object classes to understand: ``None`` gives the built-in ones (OBJECT_CLASSES).
+
+    Each name must be normalised and singular, as the matching reads text ("water bottle", not
+    "Water Bottles"); a synonym (CLASS_SYNONYMS) counts only for the classes given.
+    """
+    if classes is None:
+        return tuple(OBJECT_CLASSES)
+    if isinstance(classes, str):
+        raise ValueError(f"object classes must be a list of names, not the string {classes!r}")
+    names = tuple(classes)
+    if not names:
+        raise ValueError("object classes must name at least one class (e.g. ['bottle', 'cup'])")
+    for name in names:
+        if not isinstance(name, str):
+            raise ValueError(f"object class names must be strings, got {name!r}")
+        expected = " ".join(singular(w) for w in normalize_text(name).split())
+        if name != expected or not name:
+            raise ValueError(
+                f"object class {name!r} must be written as normalised, singular text: {expected or 'a word'!r}"
+            )
+    return names
+
+
 def color_name(word: str) -> str | None:
-    """A colour word -> the simulator's colour name ("grey" -> "gray"), or None when it is not a colour."""
+    """A colour word -> its colour name in COLORS ("grey" -> "gray"), or None when it is not a colour."""
     word = COLOR_ALIASES.get(word, word)
     return word if word in COLORS else None
 
 
-def object_class(phrase: str) -> str | None:
-    """A normalised, singular noun phrase -> object class, trying the phrase and its spelling without spaces."""
+def object_class(phrase: str, classes: Collection[str] = OBJECT_CLASSES) -> str | None:
+    """A normalised, singular noun phrase -> one of ``classes``, trying the phrase and its spelling without
+    spaces, each as a class name and as a synonym of one."""
     for candidate in (phrase, phrase.replace(" ", "")):
-        if candidate in OBJECT_CLASSES:
+        if candidate in classes:
             return candidate
-        if candidate in CLASS_SYNONYMS:
+        if CLASS_SYNONYMS.get(candidate) in classes:
             return CLASS_SYNONYMS[candidate]
     return None
 
@@ -222,8 +292,8 @@ def room_matches(reference: str, room_name: str) -> bool:
     return bool(ref) and name.startswith(ref)
 
 
-def parse_class_name(name: str) -> tuple[str | None, str | None]:
-    """Free-text name -> (simulator object class or None, required colour or None).
+def parse_class_name(name: str, classes: Collection[str] = OBJECT_CLASSES) -> tuple[str | None, str | None]:
+    """Free-text name -> (one of ``classes`` or None, required colour or None).
 
     >>> parse_class_name("Water Bottles")
     ('bottle', None)
@@ -244,7 +314,7 @@ def parse_class_name(name: str) -> tuple[str | None, str | None]:
     words = [w for w in words if color_name(w) is None]
     color = colors[-1] if colors else None
     for start in range(len(words)):
-        cls = object_class(" ".join(words[start:]))
+        cls = object_class(" ".join(words[start:]), classes)
         if cls is not None:
             return cls, color
     return None, None

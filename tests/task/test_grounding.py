@@ -255,3 +255,16 @@ def test_rooms_from_a_world_file_and_footprint_sides():
     )
     short, long = footprint_sides(cells, RES)
     assert short == pytest.approx(5 * RES, abs=1e-6) and long == pytest.approx(10 * RES, abs=1e-6)
+
+
+def test_the_grounder_reads_map_names_as_the_object_classes_it_is_given(scene):
+    _, grid, objects = scene
+    laptop = obj(7, "black laptop", on_top((2.2, 2.9), 0.75, (0.30, 0.22, 0.03)))
+    wanted = parse_instruction("pick up the laptop on the table", object_classes=["laptop", "box"]).target
+    grounder = Grounder(lambda: grid, ROOMS, object_classes=["laptop", "cup", "box"])
+    result = grounder.choose(wanted, [*objects, laptop])
+    assert result.found and result.object.id == 7
+    assert [c.object_id for c in result.candidates] == [7]
+    # a colour in the map's name is read against the given classes as against the built-in ones
+    black = parse_instruction("pick up the white laptop", object_classes=["laptop", "box"]).target
+    assert not grounder.choose(black, [laptop]).found

@@ -327,3 +327,32 @@ def test_any_word_salad_is_a_graph_or_a_task_parse_error():
         assert json.loads(graph.to_json()) == graph.to_dict()
         assert graph.node_types[0] == "find"
     assert parsed > 0
+
+
+def test_the_object_classes_are_an_argument():
+    # an open-vocabulary detector's names: the parser understands them, and only them
+    classes = ["laptop", "remote control", "cup", "box"]
+    g = parse_instruction("bring me the black laptop from the desk", object_classes=classes)
+    assert (g.target.class_name, g.target.color) == ("laptop", "black")
+    assert parse_instruction("grab the remote controls", object_classes=classes).target.class_name == "remote control"
+    assert parse_instruction("fetch the mug", object_classes=classes).target.class_name == "cup"  # a synonym of cup
+    with pytest.raises(TaskParseError, match=r"'bottle'.*objects: laptop, remote control, cup, box"):
+        parse_instruction("pick up the bottle", object_classes=classes)
+    with pytest.raises(TaskParseError, match="'laptop'"):
+        parse_instruction("pick up the laptop")  # the built-in classes by default
+    assert parse_instruction(PAPER, object_classes=["bottle", "box"]) == parse_instruction(PAPER)
+
+
+@pytest.mark.parametrize(
+    "classes, message",
+    [
+        (["Laptop"], "'laptop'"),
+        (["laptops"], "'laptop'"),
+        ([], "at least one class"),
+        ("laptop", "not the string"),
+        (["laptop"], "default_place_class must be an object class"),  # the robot's box is not among them
+    ],
+)
+def test_object_classes_that_cannot_be_matched_are_refused(classes, message):
+    with pytest.raises(ValueError, match=message):
+        parse_instruction("pick up the laptop", object_classes=classes)

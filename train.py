@@ -4,7 +4,7 @@
 Takes `lerobot-train`'s options, with configs/smolvla_hermesbot.yaml as their defaults (batch 16,
 AdamW lr 1e-4, weight decay 0.01, cosine decay with 100 warm-up steps, gradient clip 10, from
 lerobot/smolvla_base). Any option on the command line wins; `--recipe=FILE` picks another defaults
-file, `--recipe=none` none. Importing `anywherevla` first registers the project's LeRobot types.
+file, `--recipe=none` none. Importing `anywherevla.lerobot_types` first registers the project's LeRobot types.
 
     python train.py --dataset.repo_id=local/hermesbot_pick --dataset.root=data/hermesbot_pick \
         --output_dir=outputs/smolvla_hermesbot

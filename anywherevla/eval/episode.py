@@ -92,7 +92,7 @@ def open_session(
             return runner
 
     config = config or MissionConfig()
-    config.exploration_radius_m = radius_m
+    config.explorer.frontier.exploration_radius_m = radius_m
     start = start_pose_in_world(sim)
     rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
     session = SimSession(world, seed, radius_m, robot, None)  # type: ignore[arg-type]

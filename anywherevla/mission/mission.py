@@ -31,6 +31,7 @@ import numpy as np
 from anywherevla.mission.report import MissionReport, PhaseResult
 from anywherevla.navigation.approach import ApproachConfig, approach_pose
 from anywherevla.navigation.exploration.explorer import Explorer, ExplorerConfig
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.mapper import Mapper
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.navigation.motion.navigator import Navigator, NavigatorConfig
@@ -46,8 +47,11 @@ logger = logging.getLogger(__name__)
 
 @dataclass
 class MissionConfig:
-    # Exploration radius R_e around where the command was given (the paper's experiments: 2.5-10 m)
-    exploration_radius_m: float = 5.0
+    """The mission's settings and those of its parts. The exploration radius R_e around where the command
+    was given is the frontier selection's (``explorer.frontier.exploration_radius_m``); the robot's
+    footprint is shared by the navigator (costmap, tracker, walker guard) and the approach, and must be
+    the mapper's (``Mapper(..., footprint=config.footprint)``)."""
+
     explore_timeout_s: float = 300.0
     approach_timeout_s: float = 90.0
     manipulate_timeout_s: float = 40.0
@@ -64,6 +68,7 @@ class MissionConfig:
     approach_retry_separation_m: float = 0.15
     # The robot counts as at the user when within this distance of the command's pose
     deliver_tolerance_m: float = 0.3
+    footprint: FootprintConfig = field(default_factory=FootprintConfig)
     explorer: ExplorerConfig = field(default_factory=ExplorerConfig)
     navigator: NavigatorConfig = field(default_factory=NavigatorConfig)
     approach: ApproachConfig = field(default_factory=ApproachConfig)
@@ -105,7 +110,14 @@ class Mission:
         self.robot = robot
         self.mapper = mapper
         self.config = config or MissionConfig()
-        self.navigator = _GoalLog(robot, mapper, config=self.config.navigator)
+        footprint = self.config.footprint
+        mapped = getattr(getattr(mapper, "grids", None), "footprint", None)
+        if mapped is not None and mapped != footprint:
+            raise ValueError(
+                f"Mission: the mapper's footprint {mapped} differs from MissionConfig.footprint {footprint}; "
+                "build the mapper with Mapper(..., footprint=config.footprint)"
+            )
+        self.navigator = _GoalLog(robot, mapper, config=self.config.navigator, footprint=footprint)
         self.explorer = Explorer(robot, mapper, self.navigator, self.config.explorer)
         self.policy_factory = policy_factory
         self.grounder = Grounder(mapper.snapshot, rooms or (), objects_fn=mapper.semantic_map.objects)
@@ -177,7 +189,6 @@ class Mission:
         result = self.explorer.explore(
             target_class=query,
             center_xy=(command_pose.x, command_pose.y),
-            radius_m=c.exploration_radius_m,
             timeout_s=c.explore_timeout_s,
             accept=accept,
         )
@@ -211,7 +222,7 @@ class Mission:
                     ok &= np.linalg.norm(xy - other, axis=1) > c.approach_retry_separation_m
                 return ok
 
-            result = approach_pose(target.centroid, snapshot, c.approach, path_check=path_check)
+            result = approach_pose(target.centroid, snapshot, c.approach, path_check=path_check, footprint=c.footprint)
             if not result.success:
                 reasons.append(result.reason)
                 break

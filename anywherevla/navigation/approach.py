@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
 from anywherevla.robots.arm_kinematics import ReachModel
 from anywherevla.robots.interface import Pose2D
@@ -36,8 +37,7 @@ class ApproachConfig:
     object_radius_m: float = 0.06
     # Boundary points within this distance of a side of the surface's rectangle define that edge (PCA)
     edge_inlier_m: float = 0.10
-    # Footprint: the costmap's robot radius, plus a gap to the edge
-    robot_radius_m: float = 0.28
+    # Gap between the footprint (FootprintConfig.radius_m) and the surface's edge
     edge_clearance_m: float = 0.06
     # Extra distance kept from every mapped obstacle: the grid misses some corners of a surface
     collision_margin_m: float = 0.03
@@ -48,7 +48,7 @@ class ApproachConfig:
     grasp_height_below_centroid_m: float = 0.06
     grasp_height_above_centroid_m: float = 0.02
     reach_margin_m: float = 0.02
-    # Search along the edge (DESIGN.md): slide +-0.40 m in 0.05 m steps, yaw 0 / +-5 deg
+    # Search along the edge (the paper's): slide +-0.40 m in 0.05 m steps, yaw 0 / +-5 deg
     slide_range_m: float = 0.40
     slide_step_m: float = 0.05
     yaw_offsets_deg: tuple[float, ...] = (0.0, 5.0, -5.0)
@@ -101,9 +101,12 @@ def approach_pose(
     config: ApproachConfig | None = None,
     path_check: Callable[[np.ndarray], np.ndarray] | None = None,
     reach_model: ReachModel | None = None,
+    footprint: FootprintConfig | None = None,
 ) -> ApproachResult:
-    """Where the base should stand to grasp the object at ``object_xyz`` (map frame)."""
+    """Where the base (``footprint``, default :class:`FootprintConfig`) should stand to grasp the object at
+    ``object_xyz`` (map frame)."""
     config = config or ApproachConfig()
+    radius_m = (footprint or FootprintConfig()).radius_m
     obj3 = np.asarray(object_xyz, dtype=np.float64)
     obj = obj3[:2]
     window = reach_window(float(obj3[2]), config, reach_model or default_reach_model())
@@ -121,9 +124,9 @@ def approach_pose(
     failures: dict[str, int] = {}
     checked = 0
     for edge_point, normal in candidate_edges(obj, surface_xy, boundary, config):
-        poses, reach = edge_candidates(obj, edge_point, normal, config)
+        poses, reach = edge_candidates(obj, edge_point, normal, config, radius_m)
         checked += len(poses)
-        ok = _footprint_free(poses[:, :2], clearance, grid, config.robot_radius_m + config.collision_margin_m)
+        ok = _footprint_free(poses[:, :2], clearance, grid, radius_m + config.collision_margin_m)
         failures["in collision"] = failures.get("in collision", 0) + int((~ok).sum())
         reachable = ok & (reach >= reach_min) & (reach <= reach_max)
         failures["object out of reach"] = failures.get("object out of reach", 0) + int((ok & ~reachable).sum())
@@ -219,9 +222,12 @@ def candidate_edges(obj_xy: np.ndarray, surface_xy: np.ndarray, boundary: np.nda
         yield edge_point, normal
 
 
-def edge_candidates(obj_xy: np.ndarray, edge_point: np.ndarray, normal: np.ndarray, config: ApproachConfig):
-    """Base poses (K, 3) along one edge, ordered by |slide| then |yaw offset|, and their reach (K,)."""
-    standoff = config.robot_radius_m + config.edge_clearance_m
+def edge_candidates(
+    obj_xy: np.ndarray, edge_point: np.ndarray, normal: np.ndarray, config: ApproachConfig, robot_radius_m: float
+):
+    """Base poses (K, 3) along one edge, ordered by |slide| then |yaw offset|, and their reach (K,): the
+    robot's centre ``robot_radius_m`` + ``edge_clearance_m`` off the edge."""
+    standoff = robot_radius_m + config.edge_clearance_m
     direction = np.array([-normal[1], normal[0]])
     yaw0 = math.atan2(-normal[1], -normal[0])  # facing the surface
     mx, my = config.arm_mount_xy_m

@@ -69,23 +69,19 @@ class KissIcpConfig:
     """Settings of the KISS-ICP LiDAR odometry (units in the names).
 
     Defaults are for a VLP-16 on a slow indoor robot (0.3 m/s, 3 cm a scan; rooms and corridors up to
-    ~25 m). They were chosen with ``benchmarks/lidar_odometry_drift.py`` (60 s drives in ``lab`` through
-    the workshop and the east corridor, seeds 0-3; errors are final / worst position errors of the
-    ``kiss_icp`` source; times per scan on one core of a shared 2-core machine):
+    ~25 m); ``benchmarks/lidar_odometry_drift.py`` measures the drift they give:
 
     - ``min_point_height_m`` 0.1: points lower than this in the base frame (the floor) are dropped.
       The rings that hit the floor draw the same circles around the robot wherever it is, so they
-      pull point-to-point ICP towards standing still: with the floor kept, KISS-ICP fell ~0.5 m short
-      on a 17 m drive, even with the wheel odometry's guess. ``None`` keeps them (uneven ground, ramps).
+      pull point-to-point ICP towards standing still, even with the wheel odometry's guess. ``None``
+      keeps them (uneven ground, ramps).
     - ``map_update_min_distance_m`` 0.2, ``map_update_min_rotation_deg`` 5.0: a scan is added to the
       local map only once the base has moved this far (or turned this much) since the last scan added;
       every scan is still registered. KISS-ICP adds every scan, which suits a car covering a metre a
-      scan; at 3 cm a scan the map is made of the last few scans' ring patterns and holds the estimate
-      back like the floor does (13 s from standing: 7-8 cm error, 1-1.5 cm with these values).
-      0 for both restores KISS-ICP's behaviour.
-    - ``voxel_size_m`` 0.25 and ``max_points_per_voxel`` 10: 0.9-1.5 / 4.2-4.5 cm at ~17 ms a scan.
-      KISS-ICP's rule (max range / 100 = 0.3 m) with its 20 points a voxel gave 2.4-4.7 / 5.9-7.4 cm
-      at ~16 ms; 0.25 m with 20 points 1.2-1.5 / 5.1-5.4 cm at ~22 ms; 0.2 m doubled the time.
+      scan; at 3 cm a scan the map would be made of the last few scans' ring patterns and hold the
+      estimate back as the floor does. 0 for both restores KISS-ICP's behaviour.
+    - ``voxel_size_m`` 0.25 and ``max_points_per_voxel`` 10: finer than KISS-ICP's rule (max range / 100,
+      with 20 points a voxel) for the less drift indoors at about the same time a scan.
     - ``min_range_m`` 0.4: the VLP-16's minimum range (closer returns are the robot or noise).
     - ``max_range_m`` 30.0: farther than any indoor wall; it also bounds KISS-ICP's local map.
     - ``initial_threshold_m`` 0.5 and ``min_motion_m`` 0.03 (KISS-ICP: 2.0 and 0.1, tuned for cars):

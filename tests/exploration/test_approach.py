@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from anywherevla.navigation.approach import ApproachConfig, approach_pose
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot, NavigationGrids
 from anywherevla.robots.arm_kinematics import ArmKinematics
 from anywherevla.sim.simulator import HermesBotSimulation
@@ -28,7 +29,7 @@ def test_pose_faces_the_nearest_edge_at_the_standoff():
     assert result.edge_normal_xy == pytest.approx([0.0, -1.0], abs=0.05)
     assert result.pose.yaw == pytest.approx(math.pi / 2, abs=math.radians(6))  # facing north, at the table
     standoff = 3.2 - result.pose.y
-    assert standoff >= ApproachConfig().robot_radius_m
+    assert standoff >= FootprintConfig().radius_m
     assert 0.05 <= result.reach_m <= 0.42
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
+from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridConfig, GridSnapshot
 
-RES = 0.08
+RES = GridConfig().resolution_m  # the grids' cell size: hand-made grids on the lattice the robot maps on
 
 
 def snapshot(occupancy: np.ndarray, origin_xy=(0.0, 0.0), resolution_m: float = RES) -> GridSnapshot:

@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import OCCUPIED, UNKNOWN
 from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
 from tests.motion import RES, snapshot, walled_room
@@ -24,7 +25,10 @@ def test_lethal_zone_is_the_robot_radius_from_the_obstacle_cell_edge():
     occupancy, centre = _single_obstacle()
     costmap = Costmap(occupancy, (0.0, 0.0), RES)
     distance = _centre_distance(occupancy.shape, centre)
-    lethal_distance = 0.28 + RES / 2
+    lethal_distance = FootprintConfig().radius_m + RES / 2
+    assert costmap.footprint == FootprintConfig()
+    wider = Costmap(occupancy, (0.0, 0.0), RES, footprint=FootprintConfig(radius_m=0.4))
+    assert wider.lethal_distance_m == pytest.approx(0.4 + RES / 2) and wider.lethal.sum() > costmap.lethal.sum()
     assert costmap.lethal_distance_m == pytest.approx(lethal_distance)
     assert np.all(costmap.lethal[distance < lethal_distance - 1e-6])
     assert not np.any(costmap.lethal[distance >= lethal_distance - 1e-6])
@@ -109,7 +113,7 @@ def test_empty_grid_and_bad_input():
         Costmap(np.zeros((3, 3), dtype=np.int8), (0.0, 0.0), 0.0)
     with pytest.raises(ValueError, match="unknown_cost"):
         CostmapConfig(unknown_cost=1.5)
-    with pytest.raises(ValueError, match="robot_radius_m"):
-        CostmapConfig(robot_radius_m=-0.1)
+    with pytest.raises(ValueError, match="radius_m"):
+        FootprintConfig(radius_m=-0.1)
     with pytest.raises(ValueError, match="empty"):
         Costmap.from_snapshot(snapshot(np.zeros((0, 0), dtype=np.int8)))

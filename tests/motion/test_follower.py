@@ -9,7 +9,7 @@ from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
 from anywherevla.navigation.motion.planner import GlobalPlanner
 from anywherevla.robots.interface import Pose2D
-from tests.motion import RES, snapshot, wall_x, walled_room
+from tests.motion import snapshot, wall_x, walled_room
 
 DT = 0.1
 
@@ -140,4 +140,3 @@ def test_bad_input_is_rejected():
         follower.step(Pose2D(0.0, 0.0, 0.0), np.array([[0.0, np.nan]]))
     with pytest.raises(ValueError, match="min_linear_speed_mps"):
         FollowerConfig(min_linear_speed_mps=0.5)
-    assert RES == 0.08

@@ -7,6 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import OCCUPIED
 from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.moving_obstacles import (
@@ -70,7 +71,7 @@ def _pose_matrix(xy):
 
 
 def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
-    tracker = MovingObstacleTracker(MovingObstacleConfig(), robot_radius_m=0.28)
+    tracker = MovingObstacleTracker(MovingObstacleConfig(), FootprintConfig())
     grid = _room_snapshot()
     robot = np.array([6.5, 2.0])
     for seq in range(25):  # 2.5 s at 10 Hz, walking toward the robot at 0.8 m/s
@@ -88,7 +89,9 @@ def test_a_person_walking_is_tracked_and_the_way_ahead_kept_out():
     assert np.linalg.norm(track.position - person) < 0.1  # the centre, not the near side's centroid
     (keep_out,) = tracker.keep_outs()
     assert keep_out.contains(robot)  # the robot stands in its way
-    assert keep_out.radius_m == pytest.approx(track.radius_m + 0.28 + 0.05)
+    assert keep_out.radius_m == pytest.approx(
+        track.radius_m + FootprintConfig().radius_m + MovingObstacleConfig().margin_m
+    )
     assert not keep_out.contains(robot + [0.0, 0.7])  # a step aside is clear
     assert not keep_out.contains(person - [0.8, 0.0])  # behind the person is clear
     assert keep_out.along(robot) > 0 and abs(keep_out.across(robot)) < 0.1
@@ -99,7 +102,7 @@ def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
     """A person who stopped for the robot will walk on once it may: the robot is still in its way (and must
     make way, not wait for the person); after paused_memory_s a standing person is just a disc."""
     config = MovingObstacleConfig()
-    tracker = MovingObstacleTracker(config, robot_radius_m=0.28)
+    tracker = MovingObstacleTracker(config, FootprintConfig())
     grid = _room_snapshot()
     robot = np.array([4.0, 2.0])
     seq = 0
@@ -131,7 +134,7 @@ def test_a_person_standing_where_the_grid_marks_it_occupied_stays_a_track():
     the static-structure test, the person's own returns would soon be judged structure and its track lost
     (in `lab`, a person creeping after the robot lost its track 0.6 m from it while still walking, and the
     robot stood blocked, with no keep-out, until a recovery). The cells under a track do not count."""
-    tracker = MovingObstacleTracker(MovingObstacleConfig(), robot_radius_m=0.28)
+    tracker = MovingObstacleTracker(MovingObstacleConfig(), FootprintConfig())
     robot = np.array([4.0, 2.0])
     for seq in range(80):  # 1.5 s toward the robot at 0.8 m/s, then 6.5 s standing 1 m short of it
         person = np.array([1.8 + 0.08 * min(seq, 15), 2.0])
@@ -154,7 +157,7 @@ def test_a_walker_that_stops_close_to_the_robot_is_taken_to_wait_for_it():
     taken to run through the robot instead; for paused_memory_s, then the person is a disc."""
 
     def stop_close(config):
-        tracker = MovingObstacleTracker(config, robot_radius_m=0.28)
+        tracker = MovingObstacleTracker(config, FootprintConfig())
         grid = _room_snapshot()
         robot = np.array([4.0, 2.0])
         heading = np.array([math.cos(math.radians(60)), math.sin(math.radians(60))])

@@ -9,6 +9,7 @@ import pytest
 import anywherevla.navigation.motion.navigator as navigator_module
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED
 from anywherevla.navigation.motion.costmap import Costmap
+from anywherevla.navigation.motion.evasion import RefugeEvasion
 from anywherevla.navigation.motion.moving_obstacles import KeepOut, keep_out_mask
 from anywherevla.navigation.motion.navigator import (
     RECOVERIES,
@@ -190,7 +191,7 @@ def test_replans_round_an_obstacle_that_appears_on_the_path():
 
 def test_stuck_robot_recovers_then_gives_up():
     robot = _KinematicRobot(wheels_turn=False)
-    config = NavigatorConfig(stuck_timeout_s=2.0, max_recoveries=2, spin_angle_rad=0.5)
+    config = NavigatorConfig(stuck_timeout_s=2.0, max_recoveries=2, recovery={"spin_angle_rad": 0.5})
     navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()), config=config)
     start = time.perf_counter()
     result = navigator.navigate_to((7.0, 4.0), timeout_s=120)
@@ -243,7 +244,7 @@ def test_timed_keep_out_lets_the_robot_cross_ahead_of_a_walker_not_in_front_of_i
     # its line 1 m to the robot's left: the walker there in 5 s, before the robot could get behind it
     assert lethal[cell(5.0, 1.5)]
     # untimed, the whole keep-out is lethal
-    untimed = _run_with_a_walker(NavigatorConfig(timed_keep_out_passes=0), walker)
+    untimed = _run_with_a_walker(NavigatorConfig(timed_keep_out={"passes": 0}), walker)
     assert untimed.costmap.keep_out[cell(6.0, 1.2)]
     assert np.array_equal(
         untimed.costmap.keep_out, keep_out_mask([walker], untimed.static_costmap) & ~untimed.static_costmap.lethal
@@ -255,7 +256,7 @@ def test_timed_keep_out_lets_the_robot_follow_a_walker_until_it_comes_back():
     # walker turns at the west wall (x = 0) and comes back along its line
     walker = KeepOut(np.array([10.0, 1.5]), np.array([4.0, 1.5]), 0.55, 0.8, np.array([10.0, 1.5]), body_radius_m=0.2)
     following = NavigatorConfig()
-    assert following.timed_keep_out_follow_margin_s == 1.0  # the default
+    assert following.timed_keep_out.follow_margin_s == 1.0  # the default
     run = _run_with_a_walker(following, walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
     assert run.keep_outs[0].turn_m == pytest.approx(9.8, abs=0.1)
     lethal = run.costmap.keep_out
@@ -267,7 +268,7 @@ def test_timed_keep_out_lets_the_robot_follow_a_walker_until_it_comes_back():
     # 9.2 m on: the walker comes back through it in 13.8 s, long before the robot gets there: kept out
     assert lethal[cell(2.0, 1.5)]
     # without following, the walker's way stays closed from the moment it gets there
-    never = NavigatorConfig(timed_keep_out_follow_margin_s=None)
+    never = NavigatorConfig(timed_keep_out={"follow_margin_s": None})
     closed = _run_with_a_walker(never, walker, pose=(11.2, 1.5, math.pi), goal=(8.0, 1.5))
     assert closed.costmap.keep_out[cell(9.0, 1.5)]
     assert not closed.navigator.planner.plan(closed.costmap, (11.2, 1.5), (8.0, 1.5))
@@ -286,16 +287,15 @@ def test_back_off_does_not_back_into_a_person_standing_behind():
     away = KeepOut(np.array([2.0, 1.5]), np.array([2.0, 1.5]), 0.5, 0.0, body_radius_m=0.2)
     run = _run_with_a_walker(NavigatorConfig(), away, pose)
     RECOVERIES["back_off"](run)
-    assert run.pose.y == pytest.approx(1.0 + NavigatorConfig().backoff_distance_m, abs=0.03)
+    assert run.pose.y == pytest.approx(1.0 + NavigatorConfig().recovery.backoff_distance_m, abs=0.03)
 
 
 def test_the_base_does_not_drive_at_a_walker_close_by():
     """The walker guard: whatever the plan, the base does not drive toward a person (a track that walks or
-    has walked) within walker_guard_m of touching, in the half-angle around the way it drives; turning,
-    driving away, passing beside it and a track that never walked (a chair) are left alone. A robot
-    backing up to a refuge hit a person who had stopped behind it."""
+    has walked) within the guard distance of touching, in the half-angle around the way it drives; turning,
+    driving away, passing beside it and a track that never walked (a chair) are left alone."""
+    from anywherevla.navigation.motion.collision_monitor import guarded_speed
     from anywherevla.navigation.motion.moving_obstacles import Track
-    from anywherevla.navigation.motion.navigator import guarded_speed
 
     pose = Pose2D(0.0, 0.0, 0.0)
     contact, guard, half = np.array([0.48]), 0.15, math.radians(60)
@@ -321,27 +321,27 @@ def test_the_base_does_not_drive_at_a_walker_close_by():
 
 
 def test_a_refuge_found_in_a_walkers_way_once_there_is_given_up_for_another():
-    """A refuge is kept while a keep-out covers it by less than refuge_hysteresis_m, but not once the robot
-    stands at it inside the keep-out: a person who stopped for the robot 0.47 m beside its way (closer than
-    0.48 m: it does not walk on) and a robot waiting at its refuge stood until the navigation gave up."""
+    """A refuge is kept while a keep-out covers it by less than the hysteresis, but not once the robot
+    stands at it inside the keep-out: a person stops for a robot that close beside its way, and each would
+    wait for the other."""
     pose = (6.0, 1.0, 0.0)
 
     def at_refuge(person_y):  # a person paused at x = 5.3, its way +x along y = person_y
         start = np.array([5.3, person_y])
         walker = KeepOut(start, start + [6.0, 0.0], 0.53, 0.8, start.copy(), body_radius_m=0.2)
         run = _run_with_a_walker(NavigatorConfig(), walker, pose)
-        run.refuge_path = np.array([[5.8, 1.0], [6.0, 1.0]])
-        run.refuge_progress = (run.pose, run.now())
-        run.evade()
+        run.evasion.refuge_path = np.array([[5.8, 1.0], [6.0, 1.0]])
+        run.evasion.refuge_progress = (run.pose, run.now())
+        run.evasion.step()
         return run, walker
 
     run, walker = at_refuge(1.55)  # 0.55 m beside the way: outside the keep-out, the refuge is kept
-    assert not walker.contains(np.array(pose[:2])) and np.allclose(run.refuge_path[-1], [6.0, 1.0])
-    assert run.failed_refuges == []
+    assert not walker.contains(np.array(pose[:2])) and np.allclose(run.evasion.refuge_path[-1], [6.0, 1.0])
+    assert run.evasion.failed_refuges == []
     run, walker = at_refuge(1.50)  # 0.50 m: inside by 0.03 m, less than the hysteresis
     assert walker.contains(np.array(pose[:2])) and not walker.contains(np.array(pose[:2]), -0.04)
-    assert len(run.failed_refuges) == 1 and np.allclose(run.failed_refuges[0], [6.0, 1.0])
-    assert run.refuge_path is not None and not walker.contains(run.refuge_path[-1])
+    assert len(run.evasion.failed_refuges) == 1 and np.allclose(run.evasion.failed_refuges[0], [6.0, 1.0])
+    assert run.evasion.refuge_path is not None and not walker.contains(run.evasion.refuge_path[-1])
 
 
 def test_a_refuge_the_lethal_zone_grows_over_is_given_up_at_once():
@@ -353,27 +353,26 @@ def test_a_refuge_the_lethal_zone_grows_over_is_given_up_at_once():
     run = _run_with_a_walker(NavigatorConfig(), walker, pose=(6.0, 1.0, -math.pi / 2), goal=(6.0, 2.6))
     end = np.array([6.0, 0.6])  # outside the keep-out (0.9 m from the line), 0.52 m from the wall's cells
     assert not run.static_costmap.is_lethal(end) and not walker.contains(end)
-    run.refuge_path = np.array([[6.0, 1.0], [6.0, 0.8], end])
-    run.refuge_progress = (run.pose, run.now())
-    run.evade()
-    assert run.refuge_path is not None and np.allclose(run.refuge_path[-1], end)  # kept while it is free
+    run.evasion.refuge_path = np.array([[6.0, 1.0], [6.0, 0.8], end])
+    run.evasion.refuge_progress = (run.pose, run.now())
+    run.evasion.step()
+    assert run.evasion.refuge_path is not None and np.allclose(run.evasion.refuge_path[-1], end)  # kept: free
     grown = walled_room(12.0, 3.0)
     grown[1:5, :] = OCCUPIED  # the wall's cells now reach y = 0.4: the refuge is in the lethal zone
     run.navigator.mapper.snap = snapshot(grown)
     run.sense()
     assert run.static_costmap.is_lethal(end)
-    run.evade()
-    assert run.refuge_path is not None
-    new_end = run.refuge_path[-1]
+    run.evasion.step()
+    assert run.evasion.refuge_path is not None
+    new_end = run.evasion.refuge_path[-1]
     assert not run.static_costmap.is_lethal(new_end) and not walker.contains(new_end), new_end
 
 
 def test_of_two_refuges_in_time_the_one_ahead_on_the_way_is_taken_with_the_goal_loss_weight():
     """A 1.8 m corridor (no room beside a walker on its middle) with two alcoves off it; the robot drives
     west to (1, 0.9) and a person comes up behind it, faster. Both alcoves are reached in time; the one
-    1.4 m behind is the nearer, the one 1.8 m ahead keeps the ground won, and refuge_goal_loss_weight
-    (1 m more per metre given up) makes it the choice. A robot that stepped back to the nearest doorway
-    each time never got along the lab's corridor while its person walked up and down."""
+    1.4 m behind is the nearer, the one 1.8 m ahead keeps the ground won, and the goal loss weight
+    (1 m more per metre given up) makes it the choice."""
     occupancy = walled_room(20.0, 3.4)
     row = int(round(1.8 / RES))
     occupancy[row, :] = OCCUPIED
@@ -388,24 +387,24 @@ def test_of_two_refuges_in_time_the_one_ahead_on_the_way_is_taken_with_the_goal_
         navigator.track_moving_obstacles = lambda snapshot: [walker]
         run = NavigationRun(navigator, np.array([1.0, 0.9]), None, 30.0)
         run.sense()
-        path = run._refuge()
-        assert path is not None and run.refuge_safe
+        path = run.evasion.refuge()
+        assert path is not None and run.evasion.refuge_safe
         return path[-1]
 
-    behind, ahead = refuge_end({"refuge_goal_loss_weight": 0.0}), refuge_end({})  # off, and the default
+    behind, ahead = refuge_end({"evasion": {"goal_loss_weight": 0.0}}), refuge_end({})  # off, and the default
     assert behind[1] > 1.6 and abs(behind[0] - 7.4) < 0.5, behind
     assert ahead[1] > 1.6 and abs(ahead[0] - 4.2) < 0.5, ahead
-    with pytest.raises(ValueError, match="refuge_goal_loss_weight"):
-        NavigatorConfig(refuge_goal_loss_weight=-1.0)
+    with pytest.raises(ValueError, match="goal_loss_weight"):
+        NavigatorConfig(evasion={"goal_loss_weight": -1.0})
 
 
 def test_config_and_recovery_registry():
-    with pytest.raises(ValueError, match="refuge_failed_radius_m"):
-        NavigatorConfig(refuge_failed_radius_m=-0.1)
-    with pytest.raises(ValueError, match="walker_guard_m"):
-        NavigatorConfig(walker_guard_m=float("nan"))
-    with pytest.raises(ValueError, match="walker_guard_half_angle_deg"):
-        NavigatorConfig(walker_guard_half_angle_deg=200.0)
+    with pytest.raises(ValueError, match="failed_radius_m"):
+        NavigatorConfig(evasion={"failed_radius_m": -0.1})
+    with pytest.raises(ValueError, match="guard_m"):
+        NavigatorConfig(walker_guard={"guard_m": float("nan")})
+    with pytest.raises(ValueError, match="half_angle_deg"):
+        NavigatorConfig(walker_guard={"half_angle_deg": 200.0})
     with pytest.raises(ValueError, match="recovery_behaviors"):
         NavigatorConfig(recovery_behaviors=("dance",))
     with pytest.raises(ValueError, match="control_period_s"):
@@ -429,10 +428,14 @@ def test_config_and_recovery_registry():
 
 
 def test_navigator_does_not_depend_on_the_simulator():
-    tree = ast.parse(Path(navigator_module.__file__).read_text())
-    imported = [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
-    imported += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
-    assert not [name for name in imported if name.startswith("anywherevla.sim")]
+    """No module of the motion stack (navigator, its parts, the moving-obstacle pipeline) imports sim/."""
+    modules = sorted(Path(navigator_module.__file__).parent.rglob("*.py"))
+    assert len(modules) > 10
+    for module in modules:
+        tree = ast.parse(module.read_text())
+        imported = [alias.name for node in ast.walk(tree) if isinstance(node, ast.Import) for alias in node.names]
+        imported += [node.module or "" for node in ast.walk(tree) if isinstance(node, ast.ImportFrom)]
+        assert not [name for name in imported if name.startswith("anywherevla.sim")], module
 
 
 # ----- in the simulator ---------------------------------------------------------------------------------
@@ -595,29 +598,26 @@ def test_a_refuge_the_robot_stalls_short_of_is_given_up_with_its_neighbourhood()
     from types import SimpleNamespace
 
     t = {"now": 0.0}
-    run = NavigationRun.__new__(NavigationRun)
-    run.config = NavigatorConfig()
-    run.clock = SimpleNamespace(now=lambda: t["now"])
-    run.pose = Pose2D(0.0, 0.0, 0.0)
-    run.refuge_path = np.array([[0.0, 0.0], [0.25, 0.0], [0.5, 0.0]])
-    run.refuge_progress = (run.pose, 0.0)
-    run.failed_refuges = []
+    run = SimpleNamespace(config=NavigatorConfig(), now=lambda: t["now"], pose=Pose2D(0.0, 0.0, 0.0))
+    evasion = RefugeEvasion(run)
+    evasion.refuge_path = np.array([[0.0, 0.0], [0.25, 0.0], [0.5, 0.0]])
+    evasion.refuge_progress = (run.pose, 0.0)
     stuck_s = run.config.stuck_timeout_s
     t["now"] = stuck_s - 1.0
-    assert not run._refuge_stalled()
+    assert not evasion.refuge_stalled()
     t["now"] = stuck_s + 0.1
-    assert run._refuge_stalled()
+    assert evasion.refuge_stalled()
     run.pose = Pose2D(0.2, 0.0, 0.0)  # it got on: the clock starts again
-    assert not run._refuge_stalled()
+    assert not evasion.refuge_stalled()
     t["now"] += stuck_s + 0.1
-    assert run._refuge_stalled()
+    assert evasion.refuge_stalled()
     run.pose = Pose2D(0.48, 0.0, 0.0)  # at the refuge: waiting there is fine
-    run.refuge_progress = (run.pose, 0.0)
-    assert not run._refuge_stalled()
+    evasion.refuge_progress = (run.pose, 0.0)
+    assert not evasion.refuge_stalled()
 
     costmap = Costmap.from_snapshot(snapshot(walled_room(4.0, 4.0)))
-    run.failed_refuges = [np.array([1.0, 1.0])]
-    ok = run._not_failed(costmap)
+    evasion.failed_refuges = [np.array([1.0, 1.0])]
+    ok = evasion.not_failed(costmap)
     centres = costmap.cell_to_world(np.argwhere(np.ones(costmap.shape, bool)))
-    near = np.linalg.norm(centres - [1.0, 1.0], axis=1) <= run.config.refuge_failed_radius_m
+    near = np.linalg.norm(centres - [1.0, 1.0], axis=1) <= run.config.evasion.failed_radius_m
     assert not ok.reshape(-1)[near].any() and ok.reshape(-1)[~near].all()

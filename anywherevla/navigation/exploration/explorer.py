@@ -355,9 +355,11 @@ class Explorer:
         """The distance field from the robot and the walkers' ways, on the costmap the navigator plans on:
         without the cells a person has just walked through (else a robot a person has just passed is
         walled in, and every frontier looks unreachable)."""
-        passable = self.navigator.tracker.without_trails(snapshot)
-        costmap = Costmap.from_snapshot(passable, self.navigator.config.costmap, include_xy=[pose.x, pose.y])
-        return self.navigator.planner.distance_field(costmap, (pose.x, pose.y)), self.navigator.walkways(costmap)
+        navigator = self.navigator
+        passable = navigator.tracker.without_trails(snapshot)
+        include = [pose.x, pose.y]
+        costmap = Costmap.from_snapshot(passable, navigator.config.costmap, navigator.footprint, include_xy=include)
+        return navigator.planner.distance_field(costmap, (pose.x, pose.y)), navigator.walkways(costmap)
 
     def _path_lengths(self, field_, walkway, goals: np.ndarray, record: bool = False) -> np.ndarray:
         """(K,) metres of the planned path to each goal as it will be driven to (snapped out of

@@ -38,7 +38,9 @@ class FrontierConfig:
     min_cluster_cells: int = 20  # eta_c
     chunk_cells: int = 50  # eta_k
     standoff_m: float = 0.5  # d_s: the goal is pulled back from the frontier toward the robot
-    exploration_radius_m: float = 7.5  # R_e (the paper's experiments: 2.5, 5, 7.5, 10 m)
+    # R_e around the exploration centre (the paper's experiments: 2.5, 5, 7.5, 10 m; its default 7.5 m):
+    # 5 m, the radius the mission's figures are measured with
+    exploration_radius_m: float = 5.0
     yaw_samples: int = 15
     camera_half_angle_deg: float = 35.0  # alpha
     gain_radius_m: float = 1.5  # R_g

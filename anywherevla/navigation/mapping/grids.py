@@ -4,9 +4,10 @@ coverage (what the navigation camera has seen).
 Both live on one lattice that grows as the robot explores: no map size is given in advance. Cell
 (row, col) covers x in [origin_x + col * res, origin_x + (col + 1) * res) and likewise y with row.
 
-Traversability: a log-odds occupancy grid. LiDAR returns inside the height band (the robot's body,
-0.10-1.30 m above the floor) are hits; every cell the beams crossed inside the band before their return
-is a miss. p_hit 0.82, p_miss 0.48, clamped to 0.12..0.95, occupied above 0.6.
+Traversability: a log-odds occupancy grid. LiDAR returns inside the footprint's height band (the robot's
+body, 0.10-1.30 m above the floor: :class:`~anywherevla.navigation.footprint.FootprintConfig`) are hits;
+every cell the beams crossed inside the band before their return is a miss. p_hit 0.82, p_miss 0.48,
+clamped to 0.12..0.95, occupied above 0.6.
 
 Camera coverage: the cells inside the navigation camera's +-35 deg wedge between 0.2 m and 1.8 m,
 up to the first occupied cell along each ray. The explorer's frontiers are taken on this grid, so it
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.perception.camera import backproject
 from anywherevla.robots.interface import LidarScan
 
@@ -39,9 +41,6 @@ class GridConfig:
     p_min: float = 0.12
     p_max: float = 0.95
     occupied_above_p: float = 0.6
-    # Height band of obstacles above the floor: what the robot's body would hit.
-    obstacle_min_height_m: float = 0.10
-    obstacle_max_height_m: float = 1.30
     # Beams clear free space, and returns mark obstacles, up to this horizontal range.
     max_clear_range_m: float = 12.0
     # A miss clears a cell that held an obstacle only if the beam passed between the obstacle's lowest
@@ -50,13 +49,13 @@ class GridConfig:
     clearing_above_top_m: float = 0.02
     # The lattice grows in steps of this many metres (fewer reallocations).
     grow_margin_m: float = 4.0
-    # Camera coverage wedge (DESIGN.md: 0.2..1.8 m, +-35 deg)
+    # Camera coverage wedge (the paper's: 0.2..1.8 m, +-35 deg)
     coverage_min_range_m: float = 0.2
     coverage_max_range_m: float = 1.8
     coverage_half_angle_deg: float = 35.0
     coverage_ray_spacing_deg: float = 1.0
     # Depth camera obstacles: pixels sampled every this many, up to this range, from this height
-    # (above the depth noise of the floor at that range)
+    # (above the depth noise of the floor at that range) to the top of the footprint's band
     depth_pixel_stride: int = 8
     depth_max_range_m: float = 2.5
     depth_obstacle_min_height_m: float = 0.15
@@ -76,8 +75,6 @@ class GridConfig:
             raise ValueError(
                 "GridConfig: resolution_m must be positive and coverage_max_range_m > coverage_min_range_m"
             )
-        if self.obstacle_max_height_m <= self.obstacle_min_height_m:
-            raise ValueError("GridConfig: obstacle_max_height_m must exceed obstacle_min_height_m")
 
 
 class GridGeometry:
@@ -121,10 +118,12 @@ class GridSnapshot(GridGeometry):
 
 
 class NavigationGrids:
-    """The traversability and camera-coverage grids, updated from scans and camera poses."""
+    """The traversability and camera-coverage grids, updated from scans and camera poses, for a robot of
+    ``footprint`` (the height band of what it would hit; default :class:`FootprintConfig`)."""
 
-    def __init__(self, config: GridConfig | None = None):
+    def __init__(self, config: GridConfig | None = None, footprint: FootprintConfig | None = None):
         self.config = config or GridConfig()
+        self.footprint = footprint or FootprintConfig()
         c = self.config
         self._l_hit, self._l_miss = _logit(c.p_hit), _logit(c.p_miss)
         self._l_min, self._l_max = _logit(c.p_min), _logit(c.p_max)
@@ -208,15 +207,16 @@ class NavigationGrids:
         height = world[:, 2]
         sensor_height = origin[2]
         horizontal = np.hypot(points[:, 0], points[:, 1])
-        in_band = (height >= c.obstacle_min_height_m) & (height <= c.obstacle_max_height_m)
+        band = self.footprint
+        in_band = (height >= band.min_height_m) & (height <= band.max_height_m)
         in_band &= horizontal <= c.max_clear_range_m  # far returns are too sparse to mark obstacles
 
         # Per (ring, azimuth bin): how far (horizontally) the beam stayed inside the band without a return.
         col = np.rint(azimuth % 360.0 / 360.0 * c.lidar_azimuth_bins).astype(np.int64) % c.lidar_azimuth_bins
         with np.errstate(divide="ignore", invalid="ignore"):
             slope = (height - sensor_height) / horizontal  # height change per metre
-            exit_down = np.where(slope < 0, (c.obstacle_min_height_m - sensor_height) / slope, np.inf)
-            exit_up = np.where(slope > 0, (c.obstacle_max_height_m - sensor_height) / slope, np.inf)
+            exit_down = np.where(slope < 0, (band.min_height_m - sensor_height) / slope, np.inf)
+            exit_up = np.where(slope > 0, (band.max_height_m - sensor_height) / slope, np.inf)
         clear = np.where(in_band, horizontal, np.minimum(horizontal, np.minimum(exit_down, exit_up)))
         reach = np.full((c.lidar_num_rings, c.lidar_azimuth_bins), np.nan)
         obstacle = np.full((c.lidar_num_rings, c.lidar_azimuth_bins), np.inf)
@@ -290,7 +290,7 @@ class NavigationGrids:
             return
         world = cam @ camera_to_world[:3, :3].T + camera_to_world[:3, 3]
         height = world[:, 2]
-        obstacle = (height >= c.depth_obstacle_min_height_m) & (height <= c.obstacle_max_height_m)
+        obstacle = (height >= c.depth_obstacle_min_height_m) & (height <= self.footprint.max_height_m)
         if robot_xy is not None:  # the robot's own deck, arm and box are in the bottom of the image
             obstacle &= np.linalg.norm(world[:, :2] - np.asarray(robot_xy), axis=1) > c.self_filter_radius_m
         if not obstacle.any():

@@ -10,6 +10,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import GridConfig, GridSnapshot, NavigationGrids
 from anywherevla.navigation.mapping.semantic_map import SemanticFrame, SemanticMap, SemanticMapConfig, normalize_class
 from anywherevla.perception.detection import Detector
@@ -26,15 +27,24 @@ class MapperConfig:
 
 
 class Mapper:
-    def __init__(self, robot, detector: Detector, pose_source, classes: list[str], config: MapperConfig | None = None):
-        """robot: the robot interface; pose_source: anything with ``update() -> Pose2D`` (map frame)."""
+    def __init__(
+        self,
+        robot,
+        detector: Detector,
+        pose_source,
+        classes: list[str],
+        config: MapperConfig | None = None,
+        footprint: FootprintConfig | None = None,
+    ):
+        """robot: the robot interface; pose_source: anything with ``update() -> Pose2D`` (map frame);
+        footprint: the robot's (the grids' obstacle height band), as the mission's config gives it."""
         self.robot = robot
         self.detector = detector
         self.pose_source = pose_source
         self.classes = list(classes)
         self.config = config or MapperConfig()
         self.semantic_map = SemanticMap(self.config.semantic, classes=self.classes)
-        self.grids = NavigationGrids(self.config.grids)
+        self.grids = NavigationGrids(self.config.grids, footprint)
         self.pose: Pose2D | None = None
         self._last_scan_seq = -1
         self._last_camera_s = float("-inf")

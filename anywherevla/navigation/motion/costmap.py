@@ -4,10 +4,11 @@ What Nav2's inflation layer does, on a :class:`~anywherevla.navigation.mapping.g
 
 - ``obstacle_distance_m``: distance from each cell centre to the nearest occupied cell centre
   (``scipy.ndimage.distance_transform_edt``).
-- lethal: the robot's centre may not be there: occupied cells and every cell within the robot radius
-  (0.28 m) of one (Nav2's "inscribed" cost, which NavFn treats as an obstacle). The radius is counted
-  from the occupied cell's edge, not its centre: an obstacle's surface may lie anywhere in its cell,
-  so cells whose centre is closer than ``robot_radius_m + resolution / 2`` (0.32 m) are lethal.
+- lethal: the robot's centre may not be there: occupied cells and every cell within the footprint's
+  radius (:class:`~anywherevla.navigation.footprint.FootprintConfig`, 0.28 m) of one (Nav2's "inscribed"
+  cost, which NavFn treats as an obstacle). The radius is counted from the occupied cell's edge, not its
+  centre: an obstacle's surface may lie anywhere in its cell, so cells whose centre is closer than
+  ``radius_m + resolution / 2`` (0.32 m) are lethal.
 - inflation: beyond the lethal distance, over the inflation band (0.28 m), a cost
   ``exp(-decay * (d - lethal distance))`` in (0, 1] that falls with the distance ``d``; zero farther out.
 - unknown cells: allowed with a cost (default; a path may then run toward a frontier), or lethal.
@@ -27,18 +28,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import OCCUPIED, UNKNOWN, GridGeometry, GridSnapshot
 
 
 @dataclass
 class CostmapConfig:
-    """Inflation of the occupancy grid (DESIGN.md, Motion: robot radius 0.28 m, inflation 0.28 m)."""
+    """Inflation of the occupancy grid beyond the footprint (the authors' Nav2 configuration: inflation
+    radius 0.28 m)."""
 
-    # The robot's centre may not come closer than this to an occupied cell's edge (lethal zone).
-    robot_radius_m: float = 0.28
-    # Width of the band beyond the robot radius where the cost decays from 1 toward 0.
+    # Width of the band beyond the footprint's radius where the cost decays from 1 toward 0.
     inflation_radius_m: float = 0.28
-    # Decay rate of the inflation cost exp(-decay * (d - robot_radius)), per metre (Nav2's
+    # Decay rate of the inflation cost exp(-decay * (d - lethal distance)), per metre (Nav2's
     # cost_scaling_factor). 8 /m leaves 0.11 at the outer edge of a 0.28 m band.
     inflation_decay_per_m: float = 8.0
     # Cost of an unknown cell (0..1): paths may cross unknown space, at a price.
@@ -46,13 +47,13 @@ class CostmapConfig:
     # Treat unknown cells as lethal (then no path enters unknown space).
     unknown_is_lethal: bool = False
     # Unknown margin kept around the known cells when cropping (metres). Kept below the lethal
-    # distance (robot radius + half a cell) so no unknown ring outside the observed outer walls joins
+    # distance (footprint radius + half a cell) so no unknown ring outside the observed outer walls joins
     # the map round them: a goal beyond the mapped walls is "outside the map", not a detour through
     # every unobserved gap.
     crop_margin_m: float = 0.16
 
     def __post_init__(self) -> None:
-        for name in ("robot_radius_m", "inflation_radius_m", "inflation_decay_per_m", "crop_margin_m"):
+        for name in ("inflation_radius_m", "inflation_decay_per_m", "crop_margin_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"CostmapConfig.{name} must be a finite number >= 0, got {value!r}")
@@ -81,14 +82,17 @@ class Costmap(GridGeometry):
         origin_xy: tuple[float, float],
         resolution_m: float,
         config: CostmapConfig | None = None,
+        footprint: FootprintConfig | None = None,
     ):
-        """Inflate an int8 occupancy array (-1 unknown, 0 free, 100 occupied) as it is (no cropping)."""
+        """Inflate an int8 occupancy array (-1 unknown, 0 free, 100 occupied) as it is (no cropping), for a
+        robot of ``footprint`` (default :class:`FootprintConfig`)."""
         occupancy = np.asarray(occupancy)
         if occupancy.ndim != 2:
             raise ValueError(f"Costmap: occupancy must be a 2D array, got shape {occupancy.shape}")
         if not (math.isfinite(resolution_m) and resolution_m > 0):
             raise ValueError(f"Costmap: resolution_m must be positive, got {resolution_m!r}")
         self.config = config or CostmapConfig()
+        self.footprint = footprint or FootprintConfig()
         c = self.config
         self.origin_xy = (float(origin_xy[0]), float(origin_xy[1]))
         self.resolution_m = float(resolution_m)
@@ -102,7 +106,7 @@ class Costmap(GridGeometry):
             self.obstacle_distance_m = np.full(occupancy.shape, np.inf, dtype=np.float32)
             self.nearest_obstacle_rc = None
         d = self.obstacle_distance_m
-        self.lethal_distance_m = c.robot_radius_m + self.resolution_m / 2
+        self.lethal_distance_m = self.footprint.radius_m + self.resolution_m / 2
         self.lethal = d < self.lethal_distance_m - 1e-6
         band = (~self.lethal) & (d <= self.lethal_distance_m + c.inflation_radius_m)
         cost = np.zeros(occupancy.shape, dtype=np.float32)
@@ -121,6 +125,7 @@ class Costmap(GridGeometry):
         cls,
         snapshot: GridSnapshot,
         config: CostmapConfig | None = None,
+        footprint: FootprintConfig | None = None,
         include_xy=None,
         crop: bool = True,
     ) -> Costmap:
@@ -134,11 +139,11 @@ class Costmap(GridGeometry):
         if occupancy.size == 0:
             raise ValueError("Costmap.from_snapshot: the grid snapshot is empty (no scan integrated yet?)")
         if not crop:
-            return cls(occupancy, snapshot.origin_xy, snapshot.resolution_m, config)
+            return cls(occupancy, snapshot.origin_xy, snapshot.resolution_m, config, footprint)
         rows, cols = _crop_window(snapshot, config.crop_margin_m, include_xy)
         res = snapshot.resolution_m
         origin = (snapshot.origin_xy[0] + cols.start * res, snapshot.origin_xy[1] + rows.start * res)
-        return cls(occupancy[rows, cols], origin, res, config)
+        return cls(occupancy[rows, cols], origin, res, config, footprint)
 
     # ----- geometry ---------------------------------------------------------------------------------
     @property

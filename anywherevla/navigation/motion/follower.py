@@ -14,7 +14,7 @@ velocity command ``(v, w, status)``:
 6. collision check: the arc of the command over ``collision_check_time_s`` must stay out of the
    lethal zone, else the robot stops with status ``"blocked"`` (the navigator replans).
 
-Limits (DESIGN.md, Motion): v <= 0.3 m/s, w <= 0.8 rad/s; goal tolerance 0.05 m and 0.16 rad.
+Limits (the authors' Nav2 configuration): v <= 0.3 m/s, w <= 0.8 rad/s; goal tolerance 0.05 m and 0.16 rad.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ class FollowerConfig:
     # In-place turns: w = gain * heading error, at least min_rotation_speed_radps, at most the limit.
     rotation_gain_per_s: float = 1.5
     min_rotation_speed_radps: float = 0.15
-    # Goal tolerances (DESIGN.md: 0.05 m, 0.16 rad).
+    # Goal tolerances (the authors' Nav2 configuration: 0.05 m, 0.16 rad).
     goal_tolerance_m: float = 0.05
     yaw_tolerance_rad: float = 0.16
     # With the goal behind and closer than this, back onto it rather than turning round.
@@ -122,11 +122,6 @@ class RegulatedPurePursuit:
     def position_reached(self) -> bool:
         """The goal position is reached (latched until the goal changes); only the yaw may be left."""
         return self._position_reached
-
-    @property
-    def progress_index(self) -> int:
-        """Index of the path point nearest the robot at the last step."""
-        return self._progress
 
     def remaining_path(self) -> np.ndarray | None:
         """The path from the robot's nearest point on, as of the last step (None before the first)."""

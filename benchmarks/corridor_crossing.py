@@ -105,11 +105,18 @@ def main() -> None:
         nargs="*",
         default=[],
         metavar="FIELD=VALUE",
-        help="NavigatorConfig overrides (JSON values), e.g. timed_keep_out_passes=0 turns_at_walls=false",
+        help="NavigatorConfig overrides (JSON values; a dot for a nested config), "
+        "e.g. timed_keep_out.passes=0 timed_keep_out.turns_at_walls=false",
     )
     parser.add_argument("--out", default="outputs/corridor_crossing.json")
     args = parser.parse_args()
-    overrides = {k: json.loads(v) for k, v in (item.split("=", 1) for item in args.navigator)}
+    overrides: dict = {}
+    for key, value in (item.split("=", 1) for item in args.navigator):
+        *parents, name = key.split(".")
+        node = overrides
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[name] = json.loads(value)
     with tempfile.TemporaryDirectory() as tmp:
         world_path = str(Path(tmp) / "lab_north_corridor.yaml")
         Path(world_path).write_text(WORLD)

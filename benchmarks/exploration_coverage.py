@@ -61,9 +61,11 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
 
 
 def main() -> None:
+    from anywherevla.navigation.exploration.frontiers import FrontierConfig
+
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--world", default="apartment")
-    parser.add_argument("--radius", type=float, default=5.0)
+    parser.add_argument("--radius", type=float, default=FrontierConfig().exploration_radius_m, help="R_e, metres")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--max-time", type=float, default=300.0, help="simulated seconds per run")
     parser.add_argument("--pose-source", default="sim_truth")

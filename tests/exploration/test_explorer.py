@@ -603,6 +603,7 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
 
     import anywherevla.navigation.exploration.explorer as explorer_module
     from anywherevla.navigation.exploration.frontiers import FrontierCandidate, FrontierConfig, FrontierSelection
+    from anywherevla.navigation.footprint import FootprintConfig
     from anywherevla.navigation.motion.navigator import NavigatorConfig
     from anywherevla.robots.interface import Pose2D
     from tests.motion import snapshot, walled_room
@@ -620,6 +621,7 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
     reachable_field = SimpleNamespace(ok=True, reason="ok", reachable=nowhere)
     navigator = SimpleNamespace(
         config=NavigatorConfig(),
+        footprint=FootprintConfig(),
         tracker=SimpleNamespace(without_trails=lambda snap: snap),
         walkways=lambda costmap: None,
         planner=SimpleNamespace(distance_field=lambda cm, xy: (unreachable_field, reachable_field)[field_ok["ok"]]),

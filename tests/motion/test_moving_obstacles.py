@@ -131,9 +131,8 @@ def test_a_walker_that_stops_in_front_of_the_robot_keeps_its_way_for_a_while():
 
 def test_a_person_standing_where_the_grid_marks_it_occupied_stays_a_track():
     """The grid marks a standing person's cells occupied scan after scan; were those scans to count toward
-    the static-structure test, the person's own returns would soon be judged structure and its track lost
-    (in `lab`, a person creeping after the robot lost its track 0.6 m from it while still walking, and the
-    robot stood blocked, with no keep-out, until a recovery). The cells under a track do not count."""
+    the static-structure test, the person's own returns would soon be judged structure and its track lost,
+    leaving the robot with no keep-out for it. The cells under a track do not count."""
     tracker = MovingObstacleTracker(MovingObstacleConfig(), FootprintConfig())
     robot = np.array([4.0, 2.0])
     for seq in range(80):  # 1.5 s toward the robot at 0.8 m/s, then 6.5 s standing 1 m short of it

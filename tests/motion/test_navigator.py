@@ -133,8 +133,7 @@ def test_goal_tuple_without_yaw_and_immediate_failures():
 def test_a_person_standing_in_the_door_at_the_start_of_the_next_goal_is_waited_for_then_passed():
     """The goal before was reached (the follower latched "position reached"); the next navigation's first
     plan fails for a person standing in the door, and the robot must keep replanning and go once the
-    person has gone. With the latch left over, no replan was made and the robot stood until the time-out
-    (the corridor-crossing benchmark: 120 s twice, 0 replans)."""
+    person has gone: the latch is reset for each new goal, else no replan would be made."""
     robot = _KinematicRobot((1.0, 1.0, 0.0))
     navigator = Navigator(robot, _FixedMapper(robot, _two_rooms()))
     assert navigator.navigate_to((2.0, 2.45), timeout_s=60).success

@@ -74,7 +74,7 @@ def _add_run(sub) -> None:
         "--radius",
         type=_positive_float,
         default=None,
-        help="exploration radius R_e in metres (default: the config's mission.exploration_radius_m)",
+        help="exploration radius R_e in metres (default: the config's mission.explorer.frontier.exploration_radius_m)",
     )
     _add_policy_arguments(run)
     run.add_argument("--out", default="outputs/run", help="output folder for report.json and map.png")
@@ -180,7 +180,7 @@ def _settings(args):
     config = load_config(args.config) if args.config else AnywhereVLAConfig()
     overrides: dict = {}
     if getattr(args, "radius", None) is not None:
-        overrides["mission"] = {"exploration_radius_m": args.radius}
+        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": args.radius}}}
     if args.policy is not None:
         overrides["policy"] = {"path": args.policy}
     if args.pose_source is not None:

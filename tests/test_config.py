@@ -35,7 +35,7 @@ def test_printed_defaults_load_back_and_name_the_papers_symbols(capsys, tmp_path
     # the symbols sit in the comment above their key
     t_u = lines.index("    reevaluate_period_s: 4.0")
     assert "T_u" in lines[t_u - 1] and lines[t_u - 1].lstrip().startswith("#")
-    r_e = next(i for i, line in enumerate(lines) if line.startswith("  exploration_radius_m:"))
+    r_e = next(i for i, line in enumerate(lines) if line.lstrip().startswith("exploration_radius_m:"))
     assert "R_e" in lines[r_e - 1]
     # every section of the tree, the mapper's and the localisation's included, is in the file
     sections = ("mission:", "mapper:", "  semantic:", "    confidence:", "  grids:", "localization:", "  kiss_icp:")
@@ -50,7 +50,7 @@ def test_an_edited_file_reaches_the_session(capsys, tmp_path, monkeypatch):
     path, text = _printed_defaults(capsys, tmp_path)
     edited = text.replace("    reevaluate_period_s: 4.0", "    reevaluate_period_s: 2.5")
     edited = edited.replace("      max_linear_speed_mps: 0.3", "      max_linear_speed_mps: 0.2")
-    edited = edited.replace("  exploration_radius_m: 5.0", "  exploration_radius_m: 3.0")
+    edited = edited.replace("exploration_radius_m: 5.0", "exploration_radius_m: 3.0")
     assert edited.count("2.5\n") > text.count("2.5\n") and "max_linear_speed_mps: 0.2" in edited
     path.write_text(edited)
     seen = {}

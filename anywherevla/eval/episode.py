@@ -66,7 +66,7 @@ def open_session(
     """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
 
     ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
-    ``mission.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a ``seed``, the objects
+    ``mission.explorer.frontier.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a ``seed``, the objects
     are placed at random within R_e of the start (the paper's trials); with None, as the world file puts them.
     """
     from anywherevla.navigation.localization import make_pose_source
@@ -77,13 +77,13 @@ def open_session(
 
     overrides: dict = {}
     if radius_m is not None:
-        overrides["mission"] = {"exploration_radius_m": radius_m}
+        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": radius_m}}}
     if policy is not None:
         overrides["policy"] = {"path": policy}
     if pose_source is not None:
         overrides["localization"] = {"source": pose_source}
     config = apply_overrides(config if config is not None else AnywhereVLAConfig(), overrides)
-    radius_m = config.mission.exploration_radius_m
+    radius_m = config.mission.explorer.frontier.exploration_radius_m
     policy = config.policy.path
     scripted = policy == "scripted"
     if not scripted and not Path(policy).exists():
@@ -94,7 +94,7 @@ def open_session(
     sim = robot.simulation
     localization = config.localization
     pose = make_pose_source(localization.source, robot, localization)
-    mapper = Mapper(robot, SimulatedDetector(sim), pose, [], config.mapper)
+    mapper = Mapper(robot, SimulatedDetector(sim), pose, [], config.mapper, footprint=config.mission.footprint)
 
     if scripted:
         from anywherevla.policies.scripted import ScriptedGraspPolicy

@@ -36,7 +36,12 @@ def test_printed_defaults_load_back_and_name_the_papers_symbols(capsys, tmp_path
     t_u = lines.index("    reevaluate_period_s: 4.0")
     assert "T_u" in lines[t_u - 1] and lines[t_u - 1].lstrip().startswith("#")
     r_e = next(i for i, line in enumerate(lines) if line.lstrip().startswith("exploration_radius_m:"))
-    assert "R_e" in lines[r_e - 1]
+    comment_above = []
+    for line in reversed(lines[:r_e]):
+        if not line.lstrip().startswith("#"):
+            break
+        comment_above.append(line)
+    assert any("R_e" in line for line in comment_above)
     # every section of the tree, the mapper's and the localisation's included, is in the file
     sections = ("mission:", "mapper:", "  semantic:", "    confidence:", "  grids:", "localization:", "  kiss_icp:")
     for section in sections:

@@ -11,8 +11,8 @@ import threading
 import time
 from pathlib import Path
 
-from tests.robots.feetech_peer import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus, _sign_magnitude
-from tests.robots.so101_rig import SO101_IDS
+from anywherevla.sim.twin.servo_bus import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus, _sign_magnitude
+from anywherevla.sim.twin.so101_arm import SO101_IDS
 
 REPO = Path(__file__).resolve().parents[2]
 START_STEPS = {i: 1900 + 25 * i for i in SO101_IDS.values()}  # the arm resting near its middle

@@ -10,9 +10,9 @@ import pytest
 from anywherevla.robots.hermesbot.base import BaseLinkError
 from anywherevla.robots.hermesbot.config_hermesbot import FeetechBaseConfig
 from anywherevla.robots.hermesbot.feetech_base import FeetechBase
+from anywherevla.sim.twin.serial_cable import SerialCable
+from anywherevla.sim.twin.servo_bus import MODE, TORQUE, FeetechBus
 from tests.robots import base_checks
-from tests.robots.feetech_peer import MODE, TORQUE, FeetechBus
-from tests.robots.serial_link import SerialCable
 
 LEFT, RIGHT = 7, 8
 

@@ -15,12 +15,13 @@ from anywherevla.robots.hermesbot.config_hermesbot import ModbusBaseConfig, VLP1
 from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.robots.interface import MobileManipulator
 from anywherevla.sim import HermesBotSim, HermesBotSimConfig
+from anywherevla.sim.twin.motor_controllers import GEAR_RATIO, ModbusControllers
+from anywherevla.sim.twin.serial_cable import SerialCable
+from anywherevla.sim.twin.servo_bus import GOAL_POS, TORQUE
+from anywherevla.sim.twin.so101_arm import SO101_IDS, calibrated_arm, degrees_to_steps
+from anywherevla.sim.twin.vlp16_packets import packet_stream
 from tests.robots.base_checks import wait_until
-from tests.robots.feetech_peer import GOAL_POS, TORQUE
-from tests.robots.modbus_peer import GEAR_RATIO, ModbusControllers
-from tests.robots.serial_link import SerialCable
-from tests.robots.so101_rig import SO101_IDS, calibrated_arm, degrees_to_steps
-from tests.robots.vlp16_packets import Room, packet_stream
+from tests.robots.lidar_room import Room
 
 
 def pattern(width=640, height=480):

@@ -8,7 +8,7 @@ import anywherevla  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBotTeleop, HermesBotTeleopConfig
 from anywherevla.robots.hermesbot.config_hermesbot_teleop import BaseKeysConfig
 from anywherevla.robots.hermesbot_description import MOTORS
-from tests.robots.so101_rig import SO101_IDS, calibrated_arm, degrees_to_steps
+from anywherevla.sim.twin.so101_arm import SO101_IDS, calibrated_arm, degrees_to_steps
 
 
 @pytest.fixture

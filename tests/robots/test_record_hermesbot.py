@@ -11,9 +11,9 @@ import pytest
 from lerobot.datasets import LeRobotDataset
 
 from anywherevla.robots.hermesbot_description import MOTORS
-from tests.robots.modbus_peer import ModbusControllers
-from tests.robots.serial_link import SerialCable
-from tests.robots.so101_rig import SO101_IDS, calibrated_arm, degrees_to_steps
+from anywherevla.sim.twin.motor_controllers import ModbusControllers
+from anywherevla.sim.twin.serial_cable import SerialCable
+from anywherevla.sim.twin.so101_arm import SO101_IDS, calibrated_arm, degrees_to_steps
 
 REPO = Path(__file__).resolve().parents[2]
 TASK = "Pick up the bottle and place it in the blue box"

@@ -9,7 +9,7 @@ import draccus
 from lerobot.motors import MotorCalibration
 
 from anywherevla.robots.hermesbot_description import MOTORS
-from tests.robots.feetech_peer import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus
+from anywherevla.sim.twin.servo_bus import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus
 
 SO101_IDS = {motor: i for i, motor in enumerate(MOTORS, start=1)}
 # Ranges as a calibration records them (steps); wrist_roll turns fully.

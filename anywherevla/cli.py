@@ -75,6 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--maps", action="store_true", help="also write each episode's report.json and map.png")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    from anywherevla.sim.twin.cli import add_twin_parser
+
+    add_twin_parser(sub)
     return parser
 
 
@@ -270,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     args = build_parser().parse_args(argv)
+    from anywherevla.sim.twin.cli import run_twin
     from anywherevla.sim.world import WorldError
 
     try:
@@ -280,6 +284,7 @@ def main(argv: list[str] | None = None) -> int:
             "run": _cmd_run,
             "bench": _cmd_bench,
             "eval": _cmd_eval,
+            "twin": run_twin,
         }[args.command](args)
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)

@@ -22,6 +22,7 @@ DetectorFactory = Callable[..., Detector]
 # name -> ("module:attribute", default keyword arguments)
 _BUILTIN: dict[str, tuple[str, dict[str, Any]]] = {
     "sim": ("anywherevla.sim.detector:SimulatedDetector", {}),
+    "twin": ("anywherevla.perception.twin_detector:TwinDetector", {}),
     "owlv2": (
         "anywherevla.perception.open_vocabulary:OpenVocabularyDetector",
         {"model_id_or_path": "google/owlv2-base-patch16-ensemble"},

@@ -1,9 +1,11 @@
 """The authors' wheel motor controllers, emulated behind pymodbus' own RTU server.
 
 Each controller is a pymodbus ``SimDevice`` whose access hook runs the controller's firmware logic: in
-speed mode the measured speed follows the setpoint and the encoder count integrates it; with no
-setpoint for its timeout the controller stops and latches an error until the error register is cleared
-and speed mode re-entered; a setpoint is ignored while an error is latched.
+speed mode the motor is driven at the setpoint; with no setpoint for its timeout the controller stops and
+latches an error until the error register is cleared and speed mode re-entered; a setpoint is ignored
+while an error is latched. Without a ``wheel`` the motor is ideal (the measured speed is the drive, the
+encoder count integrates it); with one, speed and encoder count are the wheel's (the twin's simulated
+wheels), and ``drive`` is what the firmware asks of the motor.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import asyncio
 import threading
 import time
 from dataclasses import dataclass, field
+from typing import Protocol
 
 from pymodbus import FramerType
 from pymodbus.server import ModbusSerialServer
@@ -29,6 +32,11 @@ def _int16(register: int) -> int:
     return register - 0x10000 if register & 0x8000 else register
 
 
+class Wheel(Protocol):
+    def measured(self) -> tuple[float, float]:
+        """(speed in register counts, encoder ticks) of the wheel now."""
+
+
 @dataclass
 class Controller:
     device_id: int
@@ -41,6 +49,8 @@ class Controller:
     last_setpoint_s: float = field(default_factory=time.monotonic)
     last_update_s: float = field(default_factory=time.monotonic)
     setpoint_log: list[tuple[float, int]] = field(default_factory=list)
+    wheel: Wheel | None = None
+    drive: float = 0.0  # register counts the firmware drives the motor at
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     def advance(self, now_s: float) -> None:
@@ -51,8 +61,12 @@ class Controller:
         if self.mode == SPEED_MODE and self.error == 0 and timeout_s > 0 and now_s - self.last_setpoint_s > timeout_s:
             self.error |= TIMEOUT_FAULT
         running = self.mode == SPEED_MODE and self.error == 0
-        self.speed = float(_int16(self.setpoint)) if running else 0.0
-        self.ticks += self.speed * GEAR_RATIO * dt
+        self.drive = float(_int16(self.setpoint)) if running else 0.0
+        if self.wheel is None:
+            self.speed = self.drive
+            self.ticks += self.speed * GEAR_RATIO * dt
+        else:
+            self.speed, self.ticks = self.wheel.measured()
 
     def registers(self, registers: list[int], start: int) -> None:
         ticks = int(round(self.ticks)) & 0xFFFF_FFFF
@@ -103,12 +117,20 @@ class Controller:
             self.advance(time.monotonic())
             return self.speed != 0.0
 
+    def current_drive(self) -> float:
+        """The drive (register counts) after running the firmware until now, its watchdog included."""
+        with self.lock:
+            self.advance(time.monotonic())
+            return self.drive
+
 
 class ModbusControllers:
-    """The two controllers on one RTU line, served on a tty path from a thread of their own."""
+    """The two controllers on one RTU line, served on a tty path from a thread of their own; ``wheels``
+    (by id) connect them to simulated wheels."""
 
-    def __init__(self, port: str, ids=(1, 2), baudrate: int = 115200):
-        self.controllers = {i: Controller(i) for i in ids}
+    def __init__(self, port: str, ids=(1, 2), baudrate: int = 115200, wheels: dict[int, Wheel] | None = None):
+        wheels = wheels or {}
+        self.controllers = {i: Controller(i, wheel=wheels.get(i)) for i in ids}
         self._devices = [
             SimDevice(
                 id=i,

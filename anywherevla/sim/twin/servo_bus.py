@@ -6,7 +6,10 @@ speeds and homing offset, checksums checked (a bad packet gets no answer, as on 
 can make the sync-read replies come late: each is held back until the next sync read arrives, the way a
 servo that answers after the bus's time-out is heard by the next request. The servos move: in position
 mode (0) toward their goal at ``position_speed_steps_s``, in velocity mode (1) at their goal velocity,
-only while torque is on; with torque off the goal position follows the horn.
+only while torque is on; with torque off the goal position follows the horn. With ``external_motion`` the
+servos do not move by themselves: the horns are set from outside (the twin sets them from its simulated
+arm) and ``goals`` tells where each servo is asked to go. ``mute`` makes one servo stop answering for a
+while, as one with a loose cable.
 """
 
 from __future__ import annotations
@@ -114,11 +117,12 @@ class FeetechBus:
         position_speed_steps_s: float = 4000.0,
         positions: dict[int, int] | None = None,
         device_path: str | None = None,
+        external_motion: bool = False,
     ):
         """With `device_path` (one end of a `SerialCable`) the servos sit on that tty instead of a pty
         of their own, and `port` is None: the robot opens the cable's other end."""
         self.ids = tuple(ids)
-        self.position_speed_steps_s = position_speed_steps_s
+        self.position_speed_steps_s = 0.0 if external_motion else position_speed_steps_s
         self._initial_positions = positions or {}
         if device_path is None:
             self._master, self._slave = os.openpty()
@@ -145,7 +149,10 @@ class FeetechBus:
     def query(self, what: str, *args):
         """("velocity", id) | ("word", id, address) | ("byte", id, address) | ("set_word", id, address, value)
         | ("set_position", id, steps) | ("position", id): the horn's true angle, unwrapped steps | ("bad_packets",)
-        | ("late_sync_reads", on): while on, each sync-read reply is sent when the next sync read comes."""
+        | ("late_sync_reads", on): while on, each sync-read reply is sent when the next sync read comes
+        | ("goals",): {id: goal of the horn in steps, None with torque off} | ("set_horns", {id: steps})
+        | ("exchange", {id: steps}): set_horns, then goals
+        | ("mute", id, seconds): the servo ignores every packet for that long | ("muted_packets",)."""
         self._conn.send((what, *args))
         return self._conn.recv()
 
@@ -158,6 +165,8 @@ class FeetechBus:
         self.servos = {i: Servo(i, self._initial_positions.get(i, 2048)) for i in self.ids}
         self.bad_packets = 0
         self._late_sync_reads = False
+        self._muted_until: dict[int, float] = {}
+        self.muted_packets = 0
         self._held_reply = b""
         self._buffer = bytearray()
         while True:
@@ -178,7 +187,28 @@ class FeetechBus:
                         os.write(self._master, reply)
 
     def _answer(self, request):
-        what, servo = request[0], self.servos.get(request[1]) if len(request) > 1 else None
+        what = request[0]
+        servo = self.servos.get(request[1]) if len(request) > 1 and isinstance(request[1], int) else None
+        if what == "exchange":  # set_horns, then goals, in one round trip
+            self._answer(("set_horns", request[1]))
+            return self._answer(("goals",))
+        if what == "goals":
+            now = time.monotonic()
+            for s in self.servos.values():
+                s.advance(now, self.position_speed_steps_s)
+            return {
+                i: (_sign_magnitude(s.word(GOAL_POS), 15) + s.homing_offset if s.memory[TORQUE] else None)
+                for i, s in self.servos.items()
+            }
+        if what == "set_horns":
+            for i, steps in request[1].items():
+                self.servos[i].position = float(steps)
+            return None
+        if what == "mute":
+            self._muted_until[request[1]] = time.monotonic() + float(request[2])
+            return None
+        if what == "muted_packets":
+            return self.muted_packets
         if servo is not None:
             servo.advance(time.monotonic(), self.position_speed_steps_s)
         if what == "velocity":
@@ -220,16 +250,22 @@ class FeetechBus:
                 continue
             yield packet
 
+    def _muted(self, servo_id: int, now_s: float) -> bool:
+        return now_s < self._muted_until.get(servo_id, 0.0)
+
     def _handle(self, packet: bytes) -> bytes:
         servo_id, instruction, params = packet[2], packet[4], packet[5:-1]
         now = time.monotonic()
+        if servo_id != BROADCAST and self._muted(servo_id, now):
+            self.muted_packets += 1
+            return b""
         for servo in self.servos.values():
             servo.advance(now, self.position_speed_steps_s)
         if instruction == SYNC_WRITE:
             address, size = params[0], params[1]
             for k in range(2, len(params), size + 1):
                 servo = self.servos.get(params[k])
-                if servo is not None:
+                if servo is not None and not self._muted(params[k], now):
                     servo.memory[address : address + size] = params[k + 1 : k + 1 + size]
             return b""
         if instruction == SYNC_READ:
@@ -237,8 +273,9 @@ class FeetechBus:
             reply = b"".join(
                 status_packet(i, bytes(self.servos[i].memory[address : address + size]))
                 for i in params[2:]
-                if i in self.servos
+                if i in self.servos and not self._muted(i, now)
             )
+            self.muted_packets += sum(self._muted(i, now) for i in params[2:])
             if self._late_sync_reads:
                 reply, self._held_reply = self._held_reply, reply
             else:

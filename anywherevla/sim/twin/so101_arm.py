@@ -9,7 +9,7 @@ import draccus
 from lerobot.motors import MotorCalibration
 
 from anywherevla.robots.hermesbot_description import MOTORS
-from anywherevla.sim.twin.servo_bus import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus
+from anywherevla.sim.twin.servo_bus import HOMING, MAX_LIMIT, MIN_LIMIT, RESOLUTION, FeetechBus
 
 SO101_IDS = {motor: i for i, motor in enumerate(MOTORS, start=1)}
 # Ranges as a calibration records them (steps); wrist_roll turns fully.
@@ -30,11 +30,14 @@ def write_calibration_file(path: Path) -> None:
         draccus.dump(calibration(), f, indent=4)
 
 
-def calibrated_arm(calibration_file: Path, positions: dict[int, int] | None = None) -> FeetechBus:
-    """The six servos on a pty of their own, loaded with the file's calibration (written here too)."""
+def calibrated_arm(
+    calibration_file: Path, positions: dict[int, int] | None = None, external_motion: bool = False
+) -> FeetechBus:
+    """The six servos on a pty of their own, loaded with the file's calibration (written here too);
+    ``external_motion``: the horns are set from outside (see ``FeetechBus``)."""
     write_calibration_file(calibration_file)
     middle = {i: (RANGES[m][0] + RANGES[m][1]) // 2 for m, i in SO101_IDS.items()}
-    peer = FeetechBus(list(SO101_IDS.values()), positions=positions or middle)
+    peer = FeetechBus(list(SO101_IDS.values()), positions=positions or middle, external_motion=external_motion)
     for motor, i in SO101_IDS.items():
         lo, hi = RANGES[motor]
         peer.query("set_word", i, MIN_LIMIT, lo)
@@ -48,4 +51,12 @@ def degrees_to_steps(motor: str, value: float) -> float:
     lo, hi = RANGES[motor]
     if motor == "gripper":
         return lo + value / 100 * (hi - lo)
-    return (lo + hi) / 2 + value * 4095 / 360
+    return (lo + hi) / 2 + value * (RESOLUTION - 1) / 360
+
+
+def steps_to_degrees(motor: str, steps: float) -> float:
+    """LeRobot's normalisation of a raw position: degrees about the range's middle, the gripper 0..100 %."""
+    lo, hi = RANGES[motor]
+    if motor == "gripper":
+        return (steps - lo) / (hi - lo) * 100
+    return (steps - (lo + hi) / 2) * 360 / (RESOLUTION - 1)

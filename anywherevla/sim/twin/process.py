@@ -44,7 +44,7 @@ class TwinProcess:
     ):
         context = multiprocessing.get_context("spawn")
         self._conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(world, Path(out_dir), seed, config, child), daemon=True)
+        self._process = context.Process(target=_serve, args=(world, Path(out_dir), seed, config, child))
         self._process.start()
         if not self._conn.poll(timeout_s):
             self._process.kill()
@@ -52,8 +52,11 @@ class TwinProcess:
         status, value = self._conn.recv()
         if status != "ready":
             self._process.join(10)
+            if self._process.is_alive():
+                self._process.kill()
             raise RuntimeError(f"the twin did not start: {value}")
         self.config_path = Path(value)
+        self._truth: dict | None = None
 
     def _ask(self, *request):
         self._conn.send(request)
@@ -66,8 +69,13 @@ class TwinProcess:
         self._ask("inject", fault)
 
     def stop(self) -> dict:
-        """Stop the twin; its truth (also in ``truth.json``)."""
+        """Stop the twin; its truth (also in ``truth.json``). Stopping again returns the same truth."""
+        if self._truth is not None or not self._process.is_alive():
+            return self._truth
         try:
-            return self._ask("stop")
+            self._truth = self._ask("stop")
+            return self._truth
         finally:
             self._process.join(30)
+            if self._process.is_alive():
+                self._process.kill()

@@ -11,11 +11,11 @@ from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.sim.model import VLA_CAMERAS
 
 FAULTS = {
-    "lidar_silent": "the VLP-16 sends nothing for lidar_silent_s (2 s)",
-    "lidar_lossy": "from then on, lidar_loss_fraction (5 %) of the VLP-16's UDP packets are lost or reordered",
-    "base_link_gone": "the base's serial link is cut for base_link_gone_s (1 s)",
-    "servo_silent": "one arm servo (:MOTOR, default shoulder_pan) does not answer for servo_silent_s (0.5 s)",
-    "camera_late": "a camera's (:CAMERA, default nav) next frame comes camera_late_s (300 ms) late",
+    "lidar_silent": "the VLP-16 sends nothing for a while",
+    "lidar_lossy": "from then on, a share of the VLP-16's UDP packets are lost or reordered",
+    "base_link_gone": "the base's serial link is cut for a while",
+    "servo_silent": "one arm servo (:MOTOR, default shoulder_pan) does not answer for a while",
+    "camera_late": "a camera's (:CAMERA, default nav) next frame comes late",
 }
 NAV_CAMERA = "nav"
 TARGETS = {"servo_silent": MOTORS, "camera_late": (NAV_CAMERA, *VLA_CAMERAS)}

@@ -17,6 +17,7 @@ from anywherevla.sim.twin.motor_controllers import MODE, SETPOINT, SPEED_MODE, T
 from anywherevla.sim.twin.process import TwinProcess
 from anywherevla.sim.twin.twin import Twin
 from anywherevla.sim.world import parse_world
+from tests.robots.base_checks import wait_until
 
 ROOM = {
     "name": "twin_room",
@@ -25,16 +26,6 @@ ROOM = {
     "objects": [{"class": "bottle", "on": "table", "offset_m": [0.0, 0.0]}],
     "robot": {"start": {"xy": [1.5, 2.0], "yaw_deg": 0}},
 }
-
-
-def wait_for(predicate, timeout_s: float, period_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(period_s)
-    return predicate()
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +94,7 @@ def test_the_base_drives_the_simulated_base(robot):
         robot.send_base_velocity(0.2, 0.0)
         time.sleep(0.04)
     robot.stop_base()
-    assert wait_for(lambda: abs(robot.base.measured_velocity[0]) < 0.01, 3.0)
+    assert wait_until(lambda: abs(robot.base.measured_velocity[0]) < 0.01, 3.0)
     travelled = robot.read_pose().x - before_pose.x
     assert travelled > 0.03, "wheel odometry counts the wheels' motion"
     moved = before_range - forward_range_m(robot.read_scan())
@@ -115,7 +106,7 @@ def test_an_arm_joint_follows_its_goal(robot):
     action = {k: v for k, v in robot.get_observation().items() if k.endswith(".pos")}
     action["shoulder_pan.pos"] = start + 10.0
     robot.send_action(action)
-    assert wait_for(lambda: abs(robot.get_observation()["shoulder_pan.pos"] - (start + 10.0)) < 1.5, 5.0)
+    assert wait_until(lambda: abs(robot.get_observation()["shoulder_pan.pos"] - (start + 10.0)) < 1.5, 5.0)
 
 
 def test_lidar_silent_then_back(twin, robot):
@@ -125,7 +116,7 @@ def test_lidar_silent_then_back(twin, robot):
     with pytest.raises(TimeoutError):
         for _ in range(4):
             robot.read_scan()  # at most one rotation was on its way
-    assert wait_for(lambda: _scan_or_none(robot), 10.0) is not None
+    assert wait_until(lambda: _scan_or_none(robot) is not None, 10.0)
 
 
 def _scan_or_none(robot):
@@ -140,15 +131,15 @@ def test_lossy_lidar_is_seen_by_the_driver(twin, robot):
     lidar = robot.lidar
     before = lidar.drops["out_of_order"] + lidar.partial_rotations
     process.inject(Fault("lidar_lossy"))
-    assert wait_for(lambda: lidar.drops["out_of_order"] + lidar.partial_rotations > before, 10.0)
+    assert wait_until(lambda: lidar.drops["out_of_order"] + lidar.partial_rotations > before, 10.0)
 
 
 def test_base_link_gone_is_reported_then_restored(twin, robot):
     process, _ = twin
     failures = robot.base.link_failures
     process.inject(Fault("base_link_gone"))
-    assert wait_for(lambda: robot.base.link_failures > failures, 5.0), "the driver reports the lost link"
-    assert wait_for(lambda: robot.base.link_ok, 10.0), "and finds the controllers again"
+    assert wait_until(lambda: robot.base.link_failures > failures, 5.0), "the driver reports the lost link"
+    assert wait_until(lambda: robot.base.link_ok, 10.0), "and finds the controllers again"
 
 
 def test_a_silent_servo_fails_the_arm_read(twin, robot):
@@ -159,7 +150,7 @@ def test_a_silent_servo_fails_the_arm_read(twin, robot):
         deadline = time.monotonic() + 3.0
         while time.monotonic() < deadline:
             robot.arm.bus.sync_read("Present_Position")
-    assert wait_for(lambda: _arm_reads(robot), 5.0)
+    assert wait_until(lambda: _arm_reads(robot), 5.0)
 
 
 def _arm_reads(robot) -> bool:
@@ -192,10 +183,10 @@ def test_the_controllers_watchdog_stops_the_simulated_wheels(tmp_path):
             client.write_register(TIMEOUT, 12, device_id=device)  # 12 x 40 ms
             client.write_register(MODE, SPEED_MODE, device_id=device)
             client.write_register(SETPOINT, 30, device_id=device)
-        assert wait_for(lambda: twin.simulation.base_command[1] != 0.0, 2.0), "the wheels turn (the base spins)"
+        assert wait_until(lambda: twin.simulation.base_command[1] != 0.0, 2.0), "the wheels turn (the base spins)"
         # no more setpoints: the firmware stops the wheels after its timeout
-        assert wait_for(lambda: all(c.current_drive() == 0 for c in twin.controllers.controllers.values()), 2.0)
-        assert wait_for(lambda: np.all(twin.simulation.base_command == 0.0), 2.0)
+        assert wait_until(lambda: all(c.current_drive() == 0 for c in twin.controllers.controllers.values()), 2.0)
+        assert wait_until(lambda: np.all(twin.simulation.base_command == 0.0), 2.0)
     finally:
         client.close()
         twin.stop()

@@ -325,6 +325,18 @@ def _cmd_eval(args) -> int:
 
 
 # name -> (add its arguments to the subparsers, run it with the parsed arguments -> exit code)
+def _add_twin(sub) -> None:
+    from anywherevla.sim.twin.cli import add_twin_parser
+
+    add_twin_parser(sub)
+
+
+def _cmd_twin(args) -> int:
+    from anywherevla.sim.twin.cli import run_twin
+
+    return run_twin(args)
+
+
 COMMANDS = {
     "worlds": (_add_worlds, _cmd_worlds),
     "tour": (_add_tour, _cmd_tour),
@@ -333,6 +345,7 @@ COMMANDS = {
     "run": (_add_run, _cmd_run),
     "bench": (_add_bench, _cmd_bench),
     "eval": (_add_eval, _cmd_eval),
+    "twin": (_add_twin, _cmd_twin),
 }
 
 

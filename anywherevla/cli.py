@@ -10,6 +10,8 @@ import json
 import os
 import sys
 
+from anywherevla.mission.deploy import add_robot_arguments, run_on_robot
+
 EXIT_OK, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -39,11 +41,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
 
-    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it, or on the robot")
     run.add_argument(
-        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
+        "instruction",
+        nargs="?",
+        help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."; on the robot, '
+        "none: commands are read one after another from the terminal",
     )
-    run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    add_robot_arguments(run, where)
     run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
     run.add_argument(
         "--radius", type=_positive_float, default=5.0, help="exploration radius R_e in metres (default: 5)"
@@ -153,6 +160,11 @@ def _cmd_run(args) -> int:
     from anywherevla.sim.world import load_world
     from anywherevla.task import TaskParseError, parse_instruction
 
+    if args.robot is not None:
+        return run_on_robot(args)
+    if args.instruction is None:
+        print("anywherevla: run needs an instruction (only on the robot are commands read from the terminal)")
+        return EXIT_BAD_INPUT
     world = load_world(args.world)  # a bad world is refused before anything starts
     try:
         graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])

@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from anywherevla.mission.map_picture import draw_mission_map
 from anywherevla.mission.mission import Mission, MissionConfig
 from anywherevla.mission.progress import ProgressDisplay
+from anywherevla.mission.report import mission_record
+from anywherevla.mission.session import build_mission, check_policy, write_mission_outputs
 from anywherevla.task import NamedRoom, TaskGraph
 
 MODULE_DEFINITIONS = {
@@ -63,36 +64,15 @@ def open_session(
 ) -> SimSession:
     """Connect a simulated HermesBot in ``world`` and its mission. With a ``seed``, the objects are placed at
     random within ``radius_m`` of the start (the paper's trials); with None, as the world file puts them."""
-    from anywherevla.navigation.localization import make_pose_source
-    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
 
-    scripted = policy == "scripted"
-    if not scripted and not Path(policy).exists():
-        raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
-    cameras = [] if scripted else ["wrist", "base", "third_person"]
+    check_policy(policy)
+    cameras = [] if policy == "scripted" else ["wrist", "base", "third_person"]
     robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
     robot.connect()
     sim = robot.simulation
-    mapper = Mapper(robot, SimulatedDetector(sim), make_pose_source(pose_source, robot), [], MapperConfig())
-
-    if scripted:
-        from anywherevla.policies.scripted import ScriptedGraspPolicy
-
-        def policy_factory(r):
-            return ScriptedGraspPolicy(r, mapper.detector)
-    else:
-        from anywherevla.policies.smolvla import LeRobotPolicyRunner
-
-        runner = LeRobotPolicyRunner.for_robot(policy, robot)
-
-        def policy_factory(r):
-            return runner
-
-    config = config or MissionConfig()
-    config.exploration_radius_m = radius_m
     start = start_pose_in_world(sim)
     rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
     session = SimSession(world, seed, radius_m, robot, None)  # type: ignore[arg-type]
@@ -104,7 +84,9 @@ def open_session(
         if progress is not None:
             progress(mission)
 
-    session.mission = Mission(robot, mapper, policy_factory, config, rooms, on_tick=on_tick)
+    session.mission = build_mission(
+        robot, SimulatedDetector(sim), pose_source, policy, radius_m, config, rooms, on_tick=on_tick
+    )
     return session
 
 
@@ -119,22 +101,9 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
     wall = time.perf_counter()
     report = session.mission.run(graph)
     wall = time.perf_counter() - wall
-    out = {
-        "instruction": graph.instruction,
-        "task": graph.to_dict(),
-        "world": session.world,
-        "seed": session.seed,
-        "radius_m": session.radius_m,
-        "success": False,
-        "time_s": round(report.time_s, 2),
-        "wall_s": round(wall, 2),
-        "phases": [p.to_dict() for p in report.phases],
-        "target": None,
-        "modules": {},
-        "collisions": sim.collision_steps - collisions_before,
-        "robot_success": report.success,
-        "failure": report.failure_reason,
-    }
+    out = mission_record(graph, report, session.radius_m, wall)
+    out.update(world=session.world, seed=session.seed, success=False, target=None, modules={})
+    out["collisions"] = sim.collision_steps - collisions_before
     truth_index, truth_xyz = _truth_target(sim, graph, report, odometry_to_world)
     estimate_world = None
     if report.target is not None:
@@ -152,14 +121,8 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
     out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
     if out_dir is not None:
-        import json
-
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "report.json").write_text(json.dumps(out, indent=2))
-        draw_mission_map(
-            session.mission, out_dir / "map.png", title=f"{session.world} seed {session.seed}: {graph.instruction}"
-        )
+        title = f"{session.world} seed {session.seed}: {graph.instruction}"
+        write_mission_outputs(Path(out_dir), out, session.mission, title)
     return out
 
 

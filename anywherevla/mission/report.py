@@ -75,3 +75,20 @@ class MissionReport:
             },
             "failure": self.failure_reason,
         }
+
+
+def mission_record(graph, report: MissionReport, radius_m: float, wall_s: float) -> dict:
+    """The fields of ``report.json`` wherever the mission ran: the command, the phases and the robot's own
+    verdict (``success`` here is that verdict; the simulator replaces it with the truth's)."""
+    return {
+        "instruction": graph.instruction,
+        "task": report.task,
+        "radius_m": radius_m,
+        "success": report.success,
+        "time_s": round(report.time_s, 2),
+        "wall_s": round(wall_s, 2),
+        "phases": [p.to_dict() for p in report.phases],
+        "target": report.to_dict()["target"],
+        "robot_success": report.success,
+        "failure": report.failure_reason,
+    }

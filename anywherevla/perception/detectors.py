@@ -49,6 +49,11 @@ def available_detectors() -> list[str]:
     return sorted(set(_BUILTIN) | set(_REGISTERED))
 
 
+def default_model(name: str) -> str | None:
+    """The model a built-in detector loads when none is given (a hub id); None for a detector without one."""
+    return _BUILTIN[name][1].get("model_id_or_path") if name in _BUILTIN else None
+
+
 def make_detector(name: str, /, **kwargs: Any) -> Detector:
     """Build the detector registered as ``name``; keyword arguments go to its constructor.
 
@@ -100,6 +105,7 @@ __all__ = [
     "available_detectors",
     "check_class_names",
     "check_rgb_image",
+    "default_model",
     "make_detector",
     "register_detector",
 ]

@@ -55,6 +55,7 @@ class BaseDriver(abc.ABC):
         self._running = threading.Event()
         self._link_ok = False
         self._watchdog_tripped = True
+        self._halted = False
         self._failed_periods = 0
         self.link_failures = 0
         self.watchdog_stops = 0
@@ -139,6 +140,8 @@ class BaseDriver(abc.ABC):
             [c.max_linear_speed_mps, c.max_angular_speed_radps],
         )
         with self._lock:
+            if self._halted:
+                return 0.0, 0.0
             self._target[:] = target
             self._last_command_s = self.clock.now()
         return float(target[0]), float(target[1])
@@ -155,6 +158,24 @@ class BaseDriver(abc.ABC):
                     self._write_wheels(np.zeros(2))
             except BaseLinkError as e:
                 self._on_link_lost(e)
+
+    def halt(self) -> None:
+        """Stop now and hold still: velocity commands are ignored (the wheels stay at zero) until `resume`.
+
+        For whoever watches over the robot (an operator's pause, a signal): what drives the robot may go on
+        commanding while it winds down, and none of it reaches the wheels."""
+        with self._lock:
+            self._halted = True
+        self.stop()
+
+    def resume(self) -> None:
+        """Take velocity commands again after `halt`; the wheels start from rest."""
+        with self._lock:
+            self._halted = False
+
+    @property
+    def halted(self) -> bool:
+        return self._halted
 
     # ----- state ------------------------------------------------------------------------------------
     @property

@@ -59,6 +59,20 @@ def make_base_driver(config: BaseDriverConfig, clock=None) -> BaseDriver:
     raise ValueError(f"no base driver for {type(config).__name__}; choose base.type modbus or feetech")
 
 
+class PartNotAnswering(ConnectionError):
+    """A part of the robot that could not be reached when connecting: which, at which port or address, why."""
+
+    def __init__(self, part: str, address: str, cause: BaseException | str):
+        self.part, self.address = part, address
+        self.reason = str(cause) or type(cause).__name__
+        super().__init__(f"the {part} ({address}) did not answer: {self.reason}")
+
+
+def _camera_address(config) -> str:
+    where = getattr(config, "serial_number_or_name", None) or getattr(config, "index_or_path", None)
+    return f"{config.type} {where}" if where is not None else config.type
+
+
 class HermesBot(Robot):
     config_class = HermesBotConfig
     name = "hermesbot"
@@ -81,10 +95,9 @@ class HermesBot(Robot):
         set_reply_timeout(self.arm.bus, config.arm_reply_timeout_ms)
         self.base: BaseDriver | None = make_base_driver(config.base, self.clock) if config.base else None
         self.lidar: VLP16 | None = VLP16(config.lidar, self.clock) if config.lidar else None
-        self.cameras: dict[str, Camera] = make_cameras_from_configs(config.cameras)
-        self.nav_camera: Camera | None = (
-            make_cameras_from_configs({"nav": config.nav_camera})["nav"] if config.nav_camera else None
-        )
+        # Built when connecting: a camera whose library is missing is a part that does not answer, named then.
+        self.cameras: dict[str, Camera] = {}
+        self.nav_camera: Camera | None = None
         self._nav_intrinsics: np.ndarray | None = None
         self._nav_alignment: DepthToColor | None = None  # RealSense: its depth onto its colour pixels
         self._nav_seq = 0
@@ -117,27 +130,53 @@ class HermesBot(Robot):
     def is_connected(self) -> bool:
         return self._connected
 
+    def parts(self) -> dict[str, str]:
+        """Every part that must answer, in the order ``connect`` reaches them: its name -> port or address."""
+        c = self.config
+        parts = {"arm": f"port {c.port}"}
+        if c.base is not None:
+            parts["base"] = f"port {c.base.port}"
+        if c.lidar is not None:
+            sender = f" from {c.lidar.sensor_ip}" if c.lidar.sensor_ip else ""
+            parts["LiDAR"] = f"port {c.lidar.port} (UDP on {c.lidar.host}{sender})"
+        for name, camera in c.cameras.items():
+            parts[f"camera {name}"] = _camera_address(camera)
+        if c.nav_camera is not None:
+            parts["navigation camera"] = _camera_address(c.nav_camera)
+        return parts
+
     @check_if_already_connected
     def connect(self, calibrate: bool = True) -> None:
         """Arm first (calibration, PID, torque), then the base, the LiDAR and the cameras. When one part
-        fails, the parts already connected are disconnected again (wheels stopped, torque off)."""
+        fails, the parts already connected are disconnected again (wheels stopped, torque off), and the
+        error is a :class:`PartNotAnswering` naming the part and its port or address."""
+        parts = self.parts()
+        part = "arm"
         try:
             self.arm.connect(calibrate=calibrate)
             if self.base is not None:
+                part = "base"
                 self.base.connect()
             if self.lidar is not None:
+                part = "LiDAR"
                 self.lidar.start()
-            for camera in self.cameras.values():
-                camera.connect()
-            if self.nav_camera is not None:
+            for name, config in self.config.cameras.items():
+                part = f"camera {name}"
+                self.cameras[name] = make_cameras_from_configs({name: config})[name]
+                self.cameras[name].connect()
+            if self.config.nav_camera is not None:
+                part = "navigation camera"
+                self.nav_camera = make_cameras_from_configs({"nav": self.config.nav_camera})["nav"]
                 self.nav_camera.connect()
                 self._nav_intrinsics = self._nav_camera_intrinsics()
                 profile = getattr(self.nav_camera, "rs_profile", None)
                 if profile is not None:
                     self._nav_alignment = realsense_depth_to_color(profile)
-        except BaseException:
+        except BaseException as e:
             self._disconnect_parts()
-            raise
+            if isinstance(e, (ValueError, TypeError)) or not isinstance(e, Exception):
+                raise  # a bad setting or an interrupt, not a part that does not answer
+            raise PartNotAnswering(part, parts[part], e) from e
         self._connected = True
         logger.info("%s connected", self)
 
@@ -190,8 +229,9 @@ class HermesBot(Robot):
         parts = [("base", self.base.disconnect if self.base and self.base.is_connected else None)]
         parts.append(("arm", self.arm.disconnect if self.arm.is_connected else None))
         parts.append(("lidar", self.lidar.stop if self.lidar else None))
-        cameras = dict(self.cameras, nav=self.nav_camera) if self.nav_camera else self.cameras
+        cameras = dict(self.cameras, nav=self.nav_camera) if self.nav_camera else dict(self.cameras)
         parts += [(f"camera {n}", c.disconnect if c.is_connected else None) for n, c in cameras.items()]
+        self.cameras, self.nav_camera = {}, None
         for what, disconnect in parts:
             if disconnect is None:
                 continue

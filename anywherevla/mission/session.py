@@ -1,0 +1,81 @@
+"""A mission's wiring, the same on the simulator and on the robot.
+
+Around a connected robot and its detector: the pose source, the :class:`Mapper`, the manipulation policy
+(the scripted grasp or a LeRobot checkpoint such as SmolVLA, run by
+:class:`~anywherevla.policies.smolvla.LeRobotPolicyRunner`) and the :class:`Mission`; afterwards
+``report.json`` and ``map.png``. What differs between the two (the simulated detector and the truth on one
+side, the drivers and the operator's safety on the other) stays with the caller.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+
+from anywherevla.mission.map_picture import draw_mission_map
+from anywherevla.mission.mission import Mission, MissionConfig
+from anywherevla.task import NamedRoom
+
+SCRIPTED = "scripted"
+
+
+def check_policy(policy: str) -> None:
+    """``scripted`` or a checkpoint folder that exists; anything else is a FileNotFoundError saying so."""
+    if policy != SCRIPTED and not Path(policy).is_dir():
+        raise FileNotFoundError(
+            f"--policy {policy!r} is neither 'scripted' nor a checkpoint folder "
+            "(e.g. outputs/train/checkpoints/last/pretrained_model)"
+        )
+
+
+def make_policy_factory(policy: str, robot, detector) -> Callable:
+    """``(robot) -> policy`` for :class:`Mission`: a fresh scripted grasp per attempt, or one checkpoint runner
+    (loaded here, once, with the robot's own features)."""
+    check_policy(policy)
+    if policy == SCRIPTED:
+        from anywherevla.policies.scripted import ScriptedGraspPolicy
+
+        def scripted(r):
+            return ScriptedGraspPolicy(r, detector)
+
+        return scripted
+    from anywherevla.policies.smolvla import LeRobotPolicyRunner
+
+    runner = LeRobotPolicyRunner.for_robot(policy, robot)
+
+    def checkpoint(_r):
+        return runner
+
+    return checkpoint
+
+
+def build_mission(
+    robot,
+    detector,
+    pose_source: str = "kiss_icp+wheel",
+    policy: str = SCRIPTED,
+    radius_m: float = 5.0,
+    config: MissionConfig | None = None,
+    rooms: list[NamedRoom] | None = None,
+    on_tick: Callable[[Mission], None] | None = None,
+    policy_factory: Callable | None = None,
+) -> Mission:
+    """The mission on a connected ``robot``: its pose source by name, a mapper with ``detector``, the policy
+    (or a ``policy_factory`` built beforehand) and the exploration radius R_e."""
+    from anywherevla.navigation.localization import make_pose_source
+    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
+
+    mapper = Mapper(robot, detector, make_pose_source(pose_source, robot), [], MapperConfig())
+    factory = policy_factory or make_policy_factory(policy, robot, mapper.detector)
+    config = config or MissionConfig()
+    config.exploration_radius_m = radius_m
+    return Mission(robot, mapper, factory, config, rooms or [], on_tick=on_tick)
+
+
+def write_mission_outputs(out_dir: Path, record: dict, mission: Mission, title: str) -> None:
+    """``report.json`` (the record) and ``map.png`` (what the robot knew) in ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.json").write_text(json.dumps(record, indent=2))
+    draw_mission_map(mission, out_dir / "map.png", title=title)

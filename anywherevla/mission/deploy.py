@@ -54,8 +54,11 @@ ROBOT_POSE_SOURCE = "kiss_icp+wheel"
 
 @dataclass
 class DeployConfig:
-    # Every part must have connected and given one reading within this long of the start (seconds).
+    # Every part must have connected and given one reading within this long of the command's start (seconds).
     connect_deadline_s: float = 10.0
+    # A connected sensor's first reading may take this long (a VLP-16 turns in 0.1 s, a RealSense streams
+    # within about a second of starting); within the deadline either way (seconds).
+    first_reading_s: float = 2.0
     # Between two tries at a first LiDAR rotation or camera frame (seconds).
     first_reading_retry_s: float = 0.05
     # How often the key reader looks at the terminal (seconds).
@@ -118,6 +121,7 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
     detector's weights and the policy (loaded while the robot stands still).
     """
     deploy = deploy or DeployConfig()
+    started = time.monotonic()
     try:
         config = load_robot_config(args.robot, need_mission=not args.check)
         mission_config = MissionConfig()
@@ -136,7 +140,7 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
     controls = OperatorControls(halt, resume)
     with SafetyGuard(controls.halt_now):
         try:
-            readings = connect_and_check(robot, deploy)
+            readings = connect_and_check(robot, deploy, started)
             failed = [r for r in readings if not r.ok]
             if args.check:
                 print_readings(readings)
@@ -319,13 +323,13 @@ class Reading:
         return f"the {self.part} ({self.address}) did not answer: {self.text}"
 
 
-def connect_and_check(robot, deploy: DeployConfig) -> list[Reading]:
+def connect_and_check(robot, deploy: DeployConfig, started_s: float | None = None) -> list[Reading]:
     """Connect every part (nothing moves: the wheels are at rest, the arm holds where it is) and read each
     once, within ``connect_deadline_s``. A part that cannot be connected is a BadInput naming it; the readings
     say which of the connected parts gave nothing in time."""
     from anywherevla.robots.hermesbot.hermesbot import PartNotAnswering
 
-    deadline = time.monotonic() + deploy.connect_deadline_s
+    deadline = (time.monotonic() if started_s is None else started_s) + deploy.connect_deadline_s
     try:
         robot.connect(calibrate=False)  # never asks on the terminal; a mismatch is reported below
     except PartNotAnswering as err:
@@ -342,26 +346,28 @@ def connect_and_check(robot, deploy: DeployConfig) -> list[Reading]:
                 f"the arm's servos hold another calibration than {robot.arm.calibration_fpath}; calibrate again "
                 f"with `lerobot-calibrate --robot.type=hermesbot --robot.id={robot.config.id}`"
             )
-        return read_every_sensor(robot, deadline, deploy.first_reading_retry_s)
+        return read_every_sensor(robot, deadline, deploy.first_reading_s, deploy.first_reading_retry_s)
     except BaseException:
         _release(robot)
         raise
 
 
-def read_every_sensor(robot, deadline_s: float, retry_s: float) -> list[Reading]:
-    """Arm joints, base odometry, one LiDAR rotation, one frame of each camera and the navigation depth."""
+def read_every_sensor(robot, deadline_s: float, wait_s: float, retry_s: float) -> list[Reading]:
+    """Arm joints, base odometry, one LiDAR rotation, one frame of each camera and the navigation depth; each
+    part is given ``wait_s`` for its first reading, all of them together until ``deadline_s``."""
     parts = robot.parts()
     readings = []
 
     def first(part: str, read: Callable[[], str]) -> None:
         error = "no reading"
+        give_up = min(deadline_s, time.monotonic() + wait_s)
         while True:
             try:
                 readings.append(Reading(part, parts[part], True, read()))
                 return
             except (TimeoutError, ConnectionError, OSError, RuntimeError) as err:
                 error = str(err) or type(err).__name__
-            if time.monotonic() + retry_s > deadline_s:
+            if time.monotonic() + retry_s > give_up:
                 readings.append(Reading(part, parts[part], False, f"{error} (no reading in time)"))
                 return
             time.sleep(retry_s)
@@ -377,7 +383,7 @@ def read_every_sensor(robot, deadline_s: float, retry_s: float) -> list[Reading]
         return f"odometry x {pose.x:.3f} m, y {pose.y:.3f} m, yaw {math.degrees(pose.yaw):.1f} deg; v {v:.2f} m/s"
 
     def lidar() -> str:
-        scan = robot.lidar.read_scan(timeout_s=max(deadline_s - time.monotonic(), retry_s))
+        scan = robot.lidar.read_scan(timeout_s=retry_s)
         return f"one rotation, {len(scan)} points"
 
     def camera(cam) -> Callable[[], str]:

@@ -64,7 +64,7 @@ class PartNotAnswering(ConnectionError):
 
     def __init__(self, part: str, address: str, cause: BaseException | str):
         self.part, self.address = part, address
-        self.reason = str(cause) or type(cause).__name__
+        self.reason = " ".join(str(cause).split()) or type(cause).__name__
         super().__init__(f"the {part} ({address}) did not answer: {self.reason}")
 
 

@@ -61,6 +61,8 @@ class DeployConfig:
     first_reading_s: float = 2.0
     # Between two tries at a first LiDAR rotation or camera frame (seconds).
     first_reading_retry_s: float = 0.05
+    # A part that falls silent during the mission is waited for this long, the base held still (seconds).
+    outage_s: float = 5.0
     # How often the key reader looks at the terminal (seconds).
     key_poll_s: float = 0.05
     # Pose source on the robot (LiDAR odometry guided by the wheels).
@@ -149,7 +151,7 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
                 return EXIT_BAD_INPUT if failed else EXIT_DONE
             if failed:
                 raise BadInput(failed[0].as_error())
-            proxy = OperatorRobot(robot, controls)
+            proxy = OperatorRobot(robot, controls, deploy.outage_s)
             detector = load_detector(args.detector, args.detector_model)
             factory = _policy_factory(args.policy, proxy, detector)
             mission = build_mission(
@@ -480,10 +482,23 @@ class OperatorControls:
         self.paused = False
         self.stop_requested = False
         self.finished = False
+        self._outages: set[str] = set()
 
     def halt_now(self) -> None:
         """Wheels at zero, and held there until a resume."""
         self._halt()
+
+    def outage(self, part: str) -> None:
+        """A part is silent: the base holds still until it answers again."""
+        with self._changed:
+            self._outages.add(part)
+            self._halt()
+
+    def outage_over(self, part: str) -> None:
+        with self._changed:
+            self._outages.discard(part)
+            if not (self._outages or self.paused or self.stop_requested or self.finished):
+                self._resume()
 
     def toggle_pause(self) -> None:
         with self._changed:
@@ -523,23 +538,76 @@ class OperatorControls:
                 self._resume()
 
 
-class OperatorRobot:
-    """The robot as the mission sees it: every motion command passes the operator's controls first."""
+class PartLost(ConnectionError):
+    """A part stayed silent longer than the mission waits for it (``outage_s``): the mission ends, saying so."""
 
-    def __init__(self, robot, controls: OperatorControls):
+
+class OperatorRobot:
+    """The robot as the mission sees it: every motion command passes the operator's controls first, and a
+    part that falls silent for a moment (a LiDAR rotation that does not come, a servo that does not answer,
+    the base's serial link gone) is waited for with the base held at zero, up to ``outage_s``; then the
+    mission goes on, or ends with :class:`PartLost` naming the part. The base's own watchdog makes sure no
+    command older than its timeout reaches the wheels after such a gap."""
+
+    def __init__(self, robot, controls: OperatorControls, outage_s: float = 5.0, retry_s: float = 0.05):
         self._robot = robot
         self._controls = controls
+        self.outage_s, self.retry_s = outage_s, retry_s
+        self.outages: list[tuple[str, float]] = []  # (part, seconds silent) of every outage ridden out
 
     def __getattr__(self, name):
         return getattr(self._robot, name)
 
     def send_action(self, action):
         self._controls.before_motion()
-        return self._robot.send_action(action)
+        if any(k in action for k in ("x.vel", "theta.vel")):
+            self._wait_for_base_link()
+        return self._ride_out("arm", lambda: self._robot.send_action(action))
 
     def send_base_velocity(self, v_mps: float, w_radps: float) -> None:
         self._controls.before_motion()
+        self._wait_for_base_link()
         self._robot.send_base_velocity(v_mps, w_radps)
+
+    def get_observation(self):
+        return self._ride_out("arm", self._robot.get_observation)
+
+    def read_scan(self):
+        return self._ride_out("LiDAR", self._robot.read_scan)
+
+    def read_nav_camera(self):
+        return self._ride_out("navigation camera", self._robot.read_nav_camera)
+
+    def _wait_for_base_link(self) -> None:
+        base = self._robot.base
+
+        def link():
+            if not base.link_ok:
+                raise ConnectionError("the motor controllers do not answer")
+
+        self._ride_out("base", link)
+
+    def _ride_out(self, part: str, call: Callable):
+        silent_since = None
+        while True:
+            try:
+                value = call()
+            except (TimeoutError, ConnectionError) as err:
+                now = time.monotonic()
+                if silent_since is None:
+                    silent_since = now
+                    logger.warning("the %s does not answer (%s); the base holds still while waiting", part, err)
+                    self._controls.outage(part)
+                if now - silent_since > self.outage_s:
+                    raise PartLost(f"the {part} has not answered for {self.outage_s:g} s: {err}") from err
+                time.sleep(self.retry_s)
+                continue
+            if silent_since is not None:
+                silent_s = time.monotonic() - silent_since
+                self.outages.append((part, round(silent_s, 2)))
+                logger.warning("the %s answers again after %.1f s; going on", part, silent_s)
+                self._controls.outage_over(part)
+            return value
 
 
 class KeyReader:
@@ -623,6 +691,8 @@ def _run_commands(args, config, mission: Mission, controls: OperatorControls) ->
             ended, code = str(err), EXIT_NOT_DONE
         except Interrupted as err:
             ended, code = f"interrupted by {err}", 128 + err.signum
+        except PartLost as err:
+            ended, code = str(err), EXIT_NOT_DONE
         except Exception as err:
             logger.exception("the mission stopped on an error")
             ended, code = f"error: {type(err).__name__}: {err}", EXIT_NOT_DONE
@@ -633,6 +703,8 @@ def _run_commands(args, config, mission: Mission, controls: OperatorControls) ->
             report = _report_so_far(mission, graph)
         record = mission_record(graph, report, args.radius, wall)
         record["robot"] = str(args.robot)
+        record["outages"] = [{"part": part, "silent_s": silent_s} for part, silent_s in mission.robot.outages]
+        mission.robot.outages.clear()
         if ended is not None:
             record.update(success=False, robot_success=False, failure=ended)
         write_mission_outputs(out / folder, record, mission, f"{title}: {graph.instruction}")

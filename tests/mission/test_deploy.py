@@ -388,3 +388,80 @@ def test_the_robot_side_reads_no_simulator():
     for module in ("deploy", "session"):
         imports = _anywherevla_imports(REPO / "anywherevla" / "mission" / f"{module}.py")
         assert imports and not [n for n in imports if n.startswith(("anywherevla.sim", "anywherevla.eval"))]
+
+
+# ----- parts falling silent during a mission ---------------------------------------------------------
+class FlakyRobot:
+    """A robot whose LiDAR is silent while ``lidar_silent`` is set; its base is the real driver."""
+
+    def __init__(self, driver):
+        self.base = driver
+        self.lidar_silent = threading.Event()
+
+    def read_scan(self):
+        if self.lidar_silent.is_set():
+            raise TimeoutError("no VLP-16 rotation within 0.5 s")
+        return "scan"
+
+    def send_base_velocity(self, v_mps, w_radps):
+        self.base.set_velocity(v_mps, w_radps)
+
+
+def drive(proxy, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        proxy.send_base_velocity(0.2, 0.0)
+        time.sleep(0.04)
+
+
+def test_a_silent_lidar_is_waited_for_with_the_base_held_then_the_mission_goes_on(base_rig):
+    from anywherevla.mission.deploy import OperatorRobot, PartLost
+
+    cable, peer = base_rig
+    driver = ModbusBase(ModbusBaseConfig(port=cable.robot_end))
+    driver.connect()
+    robot = FlakyRobot(driver)
+    proxy = OperatorRobot(robot, OperatorControls(driver.halt, driver.resume), outage_s=1.5)
+    try:
+        drive(proxy, 1.0)
+        assert wheel_radps(peer).min() > 1.0
+        robot.lidar_silent.set()
+        speeds = []
+        sampler = threading.Timer(0.3, lambda: speeds.append(wheel_radps(peer)))  # before the 0.5 s watchdog
+        threading.Timer(1.0, robot.lidar_silent.clear).start()
+        sampler.start()
+        assert proxy.read_scan() == "scan"  # waited for, not raised
+        assert not speeds[0].any(), "the base drove while the LiDAR was silent"
+        assert [part for part, _ in proxy.outages] == ["LiDAR"] and proxy.outages[0][1] >= 0.9
+        drive(proxy, 1.0)
+        assert wheel_radps(peer).min() > 1.0, "the base did not go on"
+        robot.lidar_silent.set()  # for good: the mission ends, naming the part
+        with pytest.raises(PartLost, match="the LiDAR has not answered for 1.5 s"):
+            proxy.read_scan()
+        assert not wheel_radps(peer).any()
+    finally:
+        driver.disconnect()
+
+
+def test_a_lost_base_link_is_waited_for_and_the_wheels_restart_from_rest(base_rig):
+    from anywherevla.mission.deploy import OperatorRobot
+
+    cable, peer = base_rig
+    driver = ModbusBase(ModbusBaseConfig(port=cable.robot_end))
+    driver.connect()
+    proxy = OperatorRobot(FlakyRobot(driver), OperatorControls(driver.halt, driver.resume), outage_s=5.0)
+    try:
+        drive(proxy, 1.0)
+        cable.unplug()
+        threading.Timer(1.0, cable.plug).start()
+        drive(proxy, 4.0)  # commands wait while the link is down, then go on
+        assert [part for part, _ in proxy.outages] == ["base"]
+        assert wheel_radps(peer).min() > 1.0, "the base did not go on after the link came back"
+        # Nothing was written while the cable was out; after it, the setpoints ramp up from rest again.
+        right = peer.controllers[1].setpoint_log
+        gap = max(range(1, len(right)), key=lambda k: right[k][0] - right[k - 1][0])
+        assert right[gap][0] - right[gap - 1][0] >= 0.9
+        after = [value for _, value in right[gap:]]
+        assert after[0] < max(after) and after[0] <= after[-1]
+    finally:
+        driver.disconnect()

@@ -69,7 +69,10 @@ class PartNotAnswering(ConnectionError):
 
 
 def _camera_address(config) -> str:
-    where = getattr(config, "serial_number_or_name", None) or getattr(config, "index_or_path", None)
+    where = next(
+        (getattr(config, k) for k in ("serial_number_or_name", "index_or_path", "address") if getattr(config, k, None)),
+        None,
+    )
     return f"{config.type} {where}" if where is not None else config.type
 
 

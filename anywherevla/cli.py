@@ -10,8 +10,6 @@ import json
 import os
 import sys
 
-from anywherevla.mission.deploy import add_robot_arguments, run_on_robot
-
 EXIT_OK, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
 
 
@@ -48,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
         help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."; on the robot, '
         "none: commands are read one after another from the terminal",
     )
+    from anywherevla.mission.deploy import add_robot_arguments
+
     where = run.add_mutually_exclusive_group()
     where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     add_robot_arguments(run, where)
@@ -156,6 +156,10 @@ def _positive_float(text: str) -> float:
 
 
 def _cmd_run(args) -> int:
+    if args.robot is not None:
+        from anywherevla.mission.deploy import run_on_robot
+
+        return run_on_robot(args)
     from pathlib import Path
 
     from anywherevla.eval.episode import open_session, run_instruction
@@ -163,10 +167,11 @@ def _cmd_run(args) -> int:
     from anywherevla.sim.world import load_world
     from anywherevla.task import TaskParseError, parse_instruction
 
-    if args.robot is not None:
-        return run_on_robot(args)
     if args.instruction is None:
-        print("anywherevla: run needs an instruction (only on the robot are commands read from the terminal)")
+        print(
+            "anywherevla: run needs an instruction (only on the robot are commands read from the terminal)",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     world = load_world(args.world)  # a bad world is refused before anything starts
     try:

@@ -37,13 +37,12 @@ import tty
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from anywherevla.mission.mission import Mission, MissionConfig
-from anywherevla.mission.progress import ProgressDisplay
-from anywherevla.mission.report import mission_record
-from anywherevla.mission.session import build_mission, check_policy, make_policy_factory, write_mission_outputs
+if TYPE_CHECKING:
+    from anywherevla.mission.mission import Mission, MissionConfig
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +55,8 @@ ROBOT_POSE_SOURCE = "kiss_icp+wheel"
 class DeployConfig:
     # Every part must have connected and given one reading within this long of the command's start (seconds).
     connect_deadline_s: float = 10.0
+    # Tries at connecting every part, while they fit in the deadline.
+    connect_attempts: int = 2
     # A connected sensor's first reading may take this long (a VLP-16 turns in 0.1 s, a RealSense streams
     # within about a second of starting); within the deadline either way (seconds).
     first_reading_s: float = 2.0
@@ -122,6 +123,9 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
     then the robot's parts (connected and read, nothing moving, within ``connect_deadline_s``), then the
     detector's weights and the policy (loaded while the robot stands still).
     """
+    from anywherevla.mission.mission import MissionConfig
+    from anywherevla.mission.session import build_mission
+
     deploy = deploy or DeployConfig()
     started = time.monotonic()
     try:
@@ -293,6 +297,8 @@ def _in_hub_cache(repo_id: str) -> bool:
 
 
 def _check_policy(policy: str) -> None:
+    from anywherevla.mission.session import check_policy
+
     try:
         check_policy(policy)
     except FileNotFoundError as err:
@@ -300,6 +306,8 @@ def _check_policy(policy: str) -> None:
 
 
 def _policy_factory(policy: str, robot, detector):
+    from anywherevla.mission.session import make_policy_factory
+
     try:
         return make_policy_factory(policy, robot, detector)
     except (OSError, ValueError) as err:
@@ -332,10 +340,16 @@ def connect_and_check(robot, deploy: DeployConfig, started_s: float | None = Non
     from anywherevla.robots.hermesbot.hermesbot import PartNotAnswering
 
     deadline = (time.monotonic() if started_s is None else started_s) + deploy.connect_deadline_s
-    try:
-        robot.connect(calibrate=False)  # never asks on the terminal; a mismatch is reported below
-    except PartNotAnswering as err:
-        raise BadInput(str(err)) from err
+    for attempt in range(1, deploy.connect_attempts + 1):
+        tried = time.monotonic()
+        try:
+            robot.connect(calibrate=False)  # never asks on the terminal; a mismatch is reported below
+            break
+        except PartNotAnswering as err:
+            # another try only when it fits in the deadline (a reply lost on a busy bus is no missing part)
+            if attempt == deploy.connect_attempts or 2 * time.monotonic() - tried > deadline:
+                raise BadInput(str(err)) from err
+            logger.warning("%s; trying again", err)
     try:
         if not robot.arm.calibration:
             raise BadInput(
@@ -596,7 +610,7 @@ class OperatorRobot:
                 now = time.monotonic()
                 if silent_since is None:
                     silent_since = now
-                    logger.warning("the %s does not answer (%s); the base holds still while waiting", part, err)
+                    logger.info("the %s does not answer (%s); the base holds still while waiting", part, err)
                     self._controls.outage(part)
                 if now - silent_since > self.outage_s:
                     raise PartLost(f"the {part} has not answered for {self.outage_s:g} s: {err}") from err
@@ -605,7 +619,8 @@ class OperatorRobot:
             if silent_since is not None:
                 silent_s = time.monotonic() - silent_since
                 self.outages.append((part, round(silent_s, 2)))
-                logger.warning("the %s answers again after %.1f s; going on", part, silent_s)
+                level = logging.WARNING if silent_s >= self.outage_s / 5 else logging.INFO
+                logger.log(level, "the %s answers again after %.1f s; going on", part, silent_s)
                 self._controls.outage_over(part)
             return value
 
@@ -676,6 +691,10 @@ def _commands(args) -> Iterator[tuple[str, object]]:
 
 
 def _run_commands(args, config, mission: Mission, controls: OperatorControls) -> int:
+    from anywherevla.mission.progress import ProgressDisplay
+    from anywherevla.mission.report import mission_record
+    from anywherevla.mission.session import write_mission_outputs
+
     out = Path(args.out)
     title = f"hermesbot {config.id}"
     results = []

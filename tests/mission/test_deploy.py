@@ -465,3 +465,36 @@ def test_a_lost_base_link_is_waited_for_and_the_wheels_restart_from_rest(base_ri
         assert after[0] < max(after) and after[0] <= after[-1]
     finally:
         driver.disconnect()
+
+
+# ----- on the twin ------------------------------------------------------------------------------------
+@pytest.fixture
+def twin(tmp_path):
+    """``anywherevla twin`` of the apartment, seed 0, in a process of its own; yields its folder."""
+    out = tmp_path / "twin"
+    env = dict(os.environ, PYTHONPATH=str(REPO), HF_HUB_OFFLINE="1")
+    command = [sys.executable, "-m", "anywherevla.cli", "twin", "--world", "apartment", "--seed", "0"]
+    process = subprocess.Popen(
+        [*command, "--out", str(out), "--duration", "900"], env=env, stdout=subprocess.PIPE, text=True
+    )
+    line = process.stdout.readline()
+    assert "ready" in line, line
+    yield out
+    process.send_signal(signal.SIGTERM)
+    process.wait(120)
+
+
+def test_a_command_runs_on_the_twin_through_the_real_drivers(twin, tmp_path, capsys):
+    """The robot-side command on the twin's serial ports, UDP and cameras: every part answers, the mission
+    runs its phases and writes its report, and the twin's truth counts no contact."""
+    config = str(twin / "hermesbot_twin.yaml")
+    assert main(["run", "--robot", config, "--check"]) == 0
+    assert "did not answer" not in capsys.readouterr().err
+    out = tmp_path / "run"
+    code = main(["run", "find the bottle", "--robot", config, "--detector", "twin", "--radius", "1", "--out", str(out)])
+    assert code in (0, 1)
+    report = yaml.safe_load((out / "report.json").read_text())
+    assert report["phases"][0]["name"] == "explore" and report["robot"] == config
+    assert "truth_xyz" not in str(report) and "modules" not in report
+    assert (out / "map.png").stat().st_size > 0
+    assert code == (0 if report["success"] else 1)

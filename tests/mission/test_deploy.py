@@ -470,7 +470,8 @@ def test_a_lost_base_link_is_waited_for_and_the_wheels_restart_from_rest(base_ri
 # ----- on the twin ------------------------------------------------------------------------------------
 @pytest.fixture
 def twin(tmp_path):
-    """``anywherevla twin`` of the apartment, seed 0, in a process of its own; yields its folder."""
+    """``anywherevla twin`` of the apartment, seed 0, in a process of its own; yields its folder and a function
+    that stops it and returns its truth."""
     out = tmp_path / "twin"
     env = dict(os.environ, PYTHONPATH=str(REPO), HF_HUB_OFFLINE="1")
     command = [sys.executable, "-m", "anywherevla.cli", "twin", "--world", "apartment", "--seed", "0"]
@@ -479,15 +480,24 @@ def twin(tmp_path):
     )
     line = process.stdout.readline()
     assert "ready" in line, line
-    yield out
-    process.send_signal(signal.SIGTERM)
-    process.wait(120)
+
+    def stop() -> dict:
+        """Stop the twin; its truth.json."""
+        process.send_signal(signal.SIGTERM)
+        process.wait(120)
+        return yaml.safe_load((out / "truth.json").read_text())
+
+    yield out, stop
+    if process.poll() is None:
+        process.kill()
+        process.wait(10)
 
 
 def test_a_command_runs_on_the_twin_through_the_real_drivers(twin, tmp_path, capsys):
     """The robot-side command on the twin's serial ports, UDP and cameras: every part answers, the mission
     runs its phases and writes its report, and the twin's truth counts no contact."""
-    config = str(twin / "hermesbot_twin.yaml")
+    folder, stop_twin = twin
+    config = str(folder / "hermesbot_twin.yaml")
     assert main(["run", "--robot", config, "--check"]) == 0
     assert "did not answer" not in capsys.readouterr().err
     out = tmp_path / "run"
@@ -498,3 +508,21 @@ def test_a_command_runs_on_the_twin_through_the_real_drivers(twin, tmp_path, cap
     assert "truth_xyz" not in str(report) and "modules" not in report
     assert (out / "map.png").stat().st_size > 0
     assert code == (0 if report["success"] else 1)
+    assert stop_twin()["contacts"] == 0
+
+
+def test_a_servo_that_does_not_answer_for_a_moment_is_waited_for(rig):
+    from anywherevla.mission.deploy import OperatorRobot
+    from anywherevla.robots.hermesbot import HermesBot
+
+    config = HermesBotConfig.from_yaml(robot_file(rig), cameras={}, lidar=None, nav_camera=None)
+    robot = HermesBot(config)
+    robot.connect(calibrate=False)
+    proxy = OperatorRobot(robot, OperatorControls(robot.base.halt, robot.base.resume), outage_s=3.0)
+    try:
+        rig["arm"].query("mute", 1, 0.5)  # the shoulder_pan servo ignores every packet for 0.5 s
+        observation = proxy.get_observation()
+        assert "shoulder_pan.pos" in observation
+        assert [part for part, _ in proxy.outages] == ["arm"]
+    finally:
+        robot.disconnect()

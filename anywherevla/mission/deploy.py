@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import logging
 import math
 import os
@@ -728,7 +729,7 @@ def _run_commands(args, config, mission: Mission, controls: OperatorControls) ->
             record.update(success=False, robot_success=False, failure=ended)
         write_mission_outputs(out / folder, record, mission, f"{title}: {graph.instruction}")
         summary = {k: record[k] for k in ("success", "time_s", "wall_s", "failure")}
-        print(json_line(summary))
+        print(json.dumps(summary))
         print(f"wrote {out / folder / 'report.json'} and {out / folder / 'map.png'}", file=sys.stderr)
         if ended is not None:
             return code
@@ -752,12 +753,6 @@ def _report_so_far(mission: Mission, graph):
     now = mission.robot.clock.now()
     report = mission.report or MissionReport(graph.to_dict(), start_pose=Pose2D(0.0, 0.0, 0.0), start_time_s=now)
     return report.finish(now)
-
-
-def json_line(record: dict) -> str:
-    import json
-
-    return json.dumps(record)
 
 
 def _stow(mission: Mission) -> None:

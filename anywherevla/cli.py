@@ -66,9 +66,17 @@ def _add_policy_arguments(parser) -> None:
 
 
 def _add_run(sub) -> None:
-    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
-    run.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
-    run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it, or on the robot")
+    run.add_argument(
+        "instruction",
+        nargs="?",
+        help=f"e.g. {EXAMPLE_INSTRUCTION!r}; on the robot, none: commands are read one after another from the terminal",
+    )
+    from anywherevla.mission.deploy import add_robot_arguments
+
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    add_robot_arguments(run, where)
     run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
     run.add_argument(
         "--radius",
@@ -175,26 +183,19 @@ def _positive_float(text: str) -> float:
 def _settings(args):
     """The config file's settings (or the defaults) with the command line's --radius, --policy and
     --pose-source laid over them; a bad key or value raises ConfigError before anything starts."""
-    from anywherevla.config import AnywhereVLAConfig, apply_overrides, load_config
+    from anywherevla.config import command_settings
 
-    config = load_config(args.config) if args.config else AnywhereVLAConfig()
-    overrides: dict = {}
-    if getattr(args, "radius", None) is not None:
-        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": args.radius}}}
-    if args.policy is not None:
-        overrides["policy"] = {"path": args.policy}
-    if args.pose_source is not None:
-        overrides["localization"] = {"source": args.pose_source}
-    return apply_overrides(config, overrides)
+    return command_settings(args.config, getattr(args, "radius", None), args.policy, args.pose_source)
 
 
 def _bad_policy(policy: str) -> str | None:
-    if policy == "scripted" or Path(policy).is_dir():
-        return None
-    return (
-        f"--policy {policy!r} is neither 'scripted' nor a checkpoint folder "
-        "(e.g. outputs/train/checkpoints/last/pretrained_model)"
-    )
+    from anywherevla.mission.session import check_policy
+
+    try:
+        check_policy(policy)
+    except FileNotFoundError as err:
+        return str(err)
+    return None
 
 
 def _cmd_config(args) -> int:
@@ -205,11 +206,21 @@ def _cmd_config(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    if args.robot is not None:
+        from anywherevla.mission.deploy import run_on_robot
+
+        return run_on_robot(args)
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.sim.world import load_world
     from anywherevla.task import TaskParseError, parse_instruction
 
+    if args.instruction is None:
+        print(
+            "anywherevla: run needs an instruction (only on the robot are commands read from the terminal)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     config = _settings(args)
     world = load_world(args.world)  # a bad world is refused before anything starts
     try:

@@ -235,10 +235,10 @@ def cap_speed(robot_config, mission_config: MissionConfig, max_speed_mps: float)
         tight_speed_mps=min(f.tight_speed_mps, top),
         min_rotation_speed_radps=min(f.min_rotation_speed_radps, turn),
     )
-    nav.backoff_speed_mps = min(nav.backoff_speed_mps, top)
-    nav.timing_speed_mps = min(nav.timing_speed_mps, top)
-    nav.spin_speed_radps = min(nav.spin_speed_radps, turn)
-    nav.timing_turn_speed_radps = min(nav.timing_turn_speed_radps, turn)
+    nav.recovery.backoff_speed_mps = min(nav.recovery.backoff_speed_mps, top)
+    nav.recovery.spin_speed_radps = min(nav.recovery.spin_speed_radps, turn)
+    nav.timed_keep_out.speed_mps = min(nav.timed_keep_out.speed_mps, top)
+    nav.timed_keep_out.turn_speed_radps = min(nav.timed_keep_out.turn_speed_radps, turn)
 
 
 def parse_command(text: str):

@@ -277,6 +277,21 @@ def furniture_type(phrase: str) -> str | None:
     return None
 
 
+def furniture_words(name: str) -> str:
+    """A world file's furniture name -> the words an instruction names it by: "meeting_table" -> "meeting
+    table", "workbench_2" -> "workbench", "desk_a1" -> "desk" (numbers and one-letter tags dropped, singular)."""
+    words = [w for w in normalize_text(name).split() if not any(c.isdigit() for c in w) and len(w) > 1]
+    return " ".join(singular(w) for w in words)
+
+
+def split_color(name: str) -> tuple[str, str | None]:
+    """A free-text name of any class -> (its words without articles and colour, singular; the colour or None):
+    "the Red Staplers" -> ("stapler", "red"). What an open-vocabulary detector's query names."""
+    words = [singular(w) for w in normalize_text(name).split() if w not in STOP_WORDS]
+    colors = [color_name(w) for w in words if color_name(w) is not None]
+    return " ".join(w for w in words if color_name(w) is None), (colors[-1] if colors else None)
+
+
 def room_key(name: str) -> str:
     """A room name in any spelling ("Living_Room", "living room") -> its comparison key ("livingroom")."""
     return normalize_text(name).replace(" ", "")

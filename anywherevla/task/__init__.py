@@ -34,6 +34,7 @@ from anywherevla.task.parser import (
     RuleBasedParser,
     TaskParseError,
     parse_instruction,
+    require_object_classes,
 )
 
 # Names imported on first use -> their module
@@ -67,6 +68,7 @@ __all__ = [
     "TaskNode",
     "TaskParseError",
     "parse_instruction",
+    "require_object_classes",
 ]
 
 

@@ -36,6 +36,9 @@ class Relation:
     reference_kind: str  # one of REFERENCE_KINDS
     reference_color: str | None = None  # "next to the red cup": the reference object's colour
     text: str = ""  # the instruction's words for it, e.g. "from the kitchen table"
+    # furniture: the world's furniture of that type the words name ("the meeting table" -> meeting_table), when
+    # the parser was given the world's furniture names; empty: any furniture of the type
+    names: tuple[str, ...] = ()
 
     def __post_init__(self):
         if self.relation not in RELATIONS:
@@ -47,6 +50,8 @@ class Relation:
         out = {"relation": self.relation, "reference": self.reference, "reference_kind": self.reference_kind}
         if self.reference_color is not None:
             out["reference_color"] = self.reference_color
+        if self.names:
+            out["names"] = list(self.names)
         out["text"] = self.text
         return out
 
@@ -215,6 +220,16 @@ class TaskGraph:
 
     def has(self, node_type: str) -> bool:
         return any(n.type == node_type for n in self.nodes)
+
+    @property
+    def object_classes(self) -> list[str]:
+        """The object classes the world must hold for this task: the target's, the reference objects' of its
+        relations, and the place container's unless it is the robot's own."""
+        classes = [self.target.class_name]
+        classes += [r.reference for r in self.target.relations if r.reference_kind == "object"]
+        if self.place is not None and not self.place.on_robot:
+            classes.append(self.place.class_name)
+        return list(dict.fromkeys(classes))
 
     @property
     def detector_queries(self) -> list[str]:

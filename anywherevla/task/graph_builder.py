@@ -1,8 +1,10 @@
 """Steps 5 and 6 of the parser: the clauses' meaning merged into one task, and the task graph built from it.
 
 5. prepositional phrases become the target's relations ("from the table" -> on table, "in the kitchen" ->
-   in_room kitchen, "next to the sofa" -> near sofa) or, after a place verb, the place container;
-6. the clauses are merged into one task: one object, one place, one destination, and the graph's nodes.
+   in_room kitchen, "next to the sofa" -> near sofa) or, after a place verb, the place container; a statement
+   ("it should be on the desk") adds relations only;
+6. the clauses are merged into one task: one object, one place, one destination, and the graph's nodes; an
+   instruction that only says where something is, and asks for nothing, is refused.
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from anywherevla.task.graph import (
     TargetObject,
     TaskGraph,
 )
-from anywherevla.task.lexicon import BRING, FIND, GOTO, IN, INTO, NEAR, ON, ONTO, PICK, PLACE, RETURN
+from anywherevla.task.lexicon import BRING, FIND, GOTO, IN, INTO, LOCATED, NEAR, ON, ONTO, PICK, PLACE, RETURN
 from anywherevla.task.parse_errors import TaskParseError, describe_destination, kind_words, target_word
 
 if TYPE_CHECKING:
@@ -36,6 +38,7 @@ class TaskDraft:
 
     target: NounPhrase | None = None
     target_text: str = ""
+    acted: bool = False  # a clause asks for something to be done (not only where the object is)
     relations: list[Relation] = field(default_factory=list)
     pick: bool = False
     approach: bool = False
@@ -68,6 +71,7 @@ class GraphBuilder:
     # ----- merging clauses into one task ------------------------------------------------------------------------
     def _merge(self, task: TaskDraft, clause: Clause, text: str) -> None:
         verb = clause.verb
+        task.acted = task.acted or verb != LOCATED
         carries = verb in (PICK, PLACE, BRING) or (verb == RETURN and clause.obj is not None)
         if clause.obj is not None:
             self._set_target(task, clause.obj, clause, text)
@@ -80,7 +84,7 @@ class GraphBuilder:
         place_phrase = self._place_phrase(clause, text)
         for phrase in clause.phrases:
             if phrase is not place_phrase:
-                new = self._relations(*phrase, clause, text)
+                new = self._relations(*phrase, clause, task, text)
                 task.relations.extend(r for r in new if r not in task.relations)
         if place_phrase is not None:
             self._set_place(task, place_phrase[1], place_phrase[2], text)
@@ -168,7 +172,9 @@ class GraphBuilder:
             )
         return None
 
-    def _relations(self, prep: str, np: NounPhrase, words: str, clause: Clause, text: str) -> list[Relation]:
+    def _relations(
+        self, prep: str, np: NounPhrase, words: str, clause: Clause, task: TaskDraft, text: str
+    ) -> list[Relation]:
         def refuse(why: str):
             raise TaskParseError(f"did not understand {words!r} in {clause.text!r}: {why}", text)
 
@@ -178,7 +184,10 @@ class GraphBuilder:
             refuse(f"'{clause.verb_text}' does not place anything")
         relations = []
         if np.kind == "furniture":
-            relations.append(Relation("near" if prep == NEAR else "on", np.value, "furniture", text=words))
+            relation = "near" if prep == NEAR else "on"
+            relations.append(Relation(relation, np.value, "furniture", text=words, names=np.names))
+            if np.unchecked:
+                task.notes.append(f"'{np.unchecked}' in '{words}' is not checked: furniture is known by its type")
         elif np.kind == "floor":
             if prep == NEAR:
                 refuse("everything is near the floor; say 'on the floor'")
@@ -231,6 +240,12 @@ class GraphBuilder:
             else:
                 reason = "the instruction names no object"
             raise TaskParseError(f"did not understand {text.strip()!r}: {reason}", text)
+        if not task.acted:
+            raise TaskParseError(
+                f"did not understand {text.strip()!r}: it says where {task.target_text!r} is but not what to do "
+                f"(e.g. 'bring me the {task.target.value}', 'find the {task.target.value}')",
+                text,
+            )
         target = TargetObject(task.target.value, task.target.color, tuple(task.relations), task.target_text)
         if (
             task.place is not None

@@ -36,7 +36,7 @@ from anywherevla.navigation.approach import ApproachConfig, support_surface
 from anywherevla.navigation.mapping.grids import OCCUPIED
 from anywherevla.task.graph import Relation, TargetObject
 from anywherevla.task.support import SupportEstimate, SupportPrior, default_support_priors, footprint_sides
-from anywherevla.vocabulary import FURNITURE_TYPES, known_object_classes, normalize_text, parse_class_name, room_matches
+from anywherevla.vocabulary import FURNITURE_TYPES, known_object_classes, parse_class_name, room_matches, split_color
 
 if TYPE_CHECKING:
     from anywherevla.navigation.mapping.grids import GridSnapshot
@@ -435,9 +435,10 @@ class Grounder:
         return ", ".join(r.name for r in self.rooms) or "none given"
 
     def _class_of(self, obj: SemanticObject) -> tuple[str | None, str | None]:
-        """The map object's class and colour, read from its name; a name of no known class is its own class."""
+        """The map object's class and colour, read from its name; a name of no known class is its own class
+        (an open-vocabulary detector's query: "red stapler" is a red stapler)."""
         cls, color = parse_class_name(obj.class_name, self.object_classes)
-        return (cls if cls is not None else normalize_text(obj.class_name)), color
+        return (cls, color) if cls is not None else split_color(obj.class_name)
 
     def _same_class(self, target: TargetObject, obj: SemanticObject) -> bool:
         return self._class_of(obj)[0] == target.class_name

@@ -1,4 +1,4 @@
-"""The parser's word tables: verbs, prepositions, filler and split words, and the words of a noun phrase.
+"""The parser's word tables: verbs, prepositions, request and filler words, and the words of a noun phrase.
 
 A table entry is a tuple of normalised tokens (lower case, apostrophes dropped: "don't" is ``dont``); the
 reader matches the longest entry first. The words that name things (object classes, furniture, rooms,
@@ -9,18 +9,20 @@ from __future__ import annotations
 
 import re
 
-# The six actions a clause can ask for
+# The six actions a clause can ask for, and the seventh kind of clause: a statement of where the object is
+# ("It should be on the desk.")
 PICK, PLACE, BRING, RETURN, FIND, GOTO = "pick", "place", "bring", "return", "find", "go"
+LOCATED = "located"
 
 VERBS: dict[tuple[str, ...], str] = {
     **dict.fromkeys(
         [("pick", "up"), ("pick",), ("grab",), ("take",), ("get",), ("collect",), ("grasp",), ("lift",)], PICK
     ),
-    **dict.fromkeys([("lift", "up"), ("snatch",), ("seize",), ("take", "out")], PICK),
+    **dict.fromkeys([("lift", "up"), ("snatch",), ("seize",), ("take", "out"), ("grab", "hold", "of")], PICK),
     **dict.fromkeys(
         [("place",), ("put",), ("drop",), ("drop", "off"), ("set",), ("stash",), ("deposit",), ("leave",)], PLACE
     ),
-    **dict.fromkeys([("store",), ("stow",), ("throw",), ("toss",), ("load",), ("pack",), ("move",)], PLACE),
+    **dict.fromkeys([("store",), ("stow",), ("load",), ("pack",), ("move",), ("put", "away")], PLACE),
     **dict.fromkeys(
         [("bring",), ("fetch",), ("deliver",), ("carry",), ("retrieve",), ("give",), ("hand",), ("pass",)], BRING
     ),
@@ -32,12 +34,27 @@ VERBS: dict[tuple[str, ...], str] = {
     **dict.fromkeys(
         [("find",), ("locate",), ("look", "for"), ("search", "for"), ("seek",), ("spot",), ("detect",)], FIND
     ),
-    **dict.fromkeys([("where", "is"), ("where", "are"), ("look", "around", "for")], FIND),
+    **dict.fromkeys([("look",), ("look", "around"), ("search",), ("check",), ("look", "around", "for")], FIND),
+    # questions that ask where something is
+    **dict.fromkeys([("where", "is"), ("where", "are"), ("wheres",), ("is", "there"), ("are", "there")], FIND),
+    **dict.fromkeys([("have", "you", "seen"), ("did", "you", "see"), ("do", "you", "see")], FIND),
+    **dict.fromkeys([("do", "you", "know", "where"), ("any", "idea", "where"), ("where", "can", "i", "find")], FIND),
+    **dict.fromkeys(
+        [("where", "did", "i", "leave"), ("where", "did", "i", "put"), ("where", "did", "you", "put")], FIND
+    ),
+    **dict.fromkeys([("im", "look", "for"), ("i", "am", "look", "for"), ("were", "look", "for")], FIND),
     **dict.fromkeys(
         [("go", "to"), ("navigate", "to"), ("drive", "to"), ("move", "to"), ("head", "to"), ("walk", "to")], GOTO
     ),
     **dict.fromkeys([("go", "over", "to"), ("approach",), ("go", "near"), ("drive", "up", "to")], GOTO),
+    **dict.fromkeys([("go", "into"), ("head", "into"), ("head", "over", "to"), ("go", "up", "to")], GOTO),
 }
+# The verbs a refusal lists, one per action
+KNOWN_VERBS = "pick up, grab, take, get, put, place, drop, bring, fetch, give, carry, find, look for, go to, come back"
+# Words that only say the robot is to move before the real verb: "go find", "go get", "come grab"
+MOTION_PREFIXES = frozenset({"go", "come", "run", "hurry"})
+# A finite verb after "where is ..." that the question ends with: "do you know where my book is"
+QUESTION_ENDINGS = frozenset({"is", "are", "went", "be"})
 
 # Prepositions -> what they say about the noun phrase after them
 SOURCE, ON, ONTO, IN, INTO, AT, NEAR = "source", "on", "onto", "in", "into", "at", "near"
@@ -68,51 +85,165 @@ PREPOSITIONS: dict[tuple[str, ...], str] = {
     ("around",): NEAR,
 }
 
-# Removed wherever they stand (longest first): politeness, address, filler
-FILLERS: tuple[tuple[str, ...], ...] = tuple(
-    sorted(
-        [
-            ("please",),
-            ("kindly",),
-            ("could", "you"),
-            ("can", "you"),
-            ("would", "you"),
-            ("will", "you"),
-            ("i", "want", "you", "to"),
-            ("i", "need", "you", "to"),
-            ("i", "would", "like", "you", "to"),
-            ("id", "like", "you", "to"),
-            ("go", "and"),
-            ("try", "to"),
-            ("hey",),
-            ("hi",),
-            ("hello",),
-            ("robot",),
-            ("hermesbot",),
-            ("ok",),
-            ("okay",),
-            ("now",),
-            ("just",),
-            ("first",),
-            ("quickly",),
-            ("carefully",),
-            ("gently",),
-            ("thanks",),
-            ("thank", "you"),
-            ("lets",),
-            ("let", "us"),
-        ],
-        key=len,
-        reverse=True,
-    )
+
+class PhraseTable:
+    """Phrases of normalised tokens, matched longest first; indexed by first word, as the reader asks at every
+    token."""
+
+    def __init__(self, entries: list[tuple[str, ...]]):
+        self.entries = tuple(sorted(entries, key=len, reverse=True))
+        self._by_first: dict[str, list[tuple[str, ...]]] = {}
+        for entry in self.entries:
+            self._by_first.setdefault(entry[0], []).append(entry)
+
+    def match(self, words: list[str], i: int) -> tuple[str, ...] | None:
+        """The longest entry that ``words`` holds at ``i``, or None."""
+        if i >= len(words):
+            return None
+        return next((e for e in self._by_first.get(words[i], ()) if tuple(words[i : i + len(e)]) == e), None)
+
+
+# Removed wherever they stand (longest first): politeness, the ways of asking, address, hedges, filler
+FILLERS = PhraseTable(
+    [
+        *[(w,) for w in "please pls plz kindly hey hi hello yo robot hermesbot ok okay alright now just".split()],
+        *[(w,) for w in "first quickly carefully gently thanks lets um umm uh er erm oh so well sorry".split()],
+        *[(w,) for w in "buddy probably maybe perhaps somewhere likely possibly asap again".split()],
+        ("could", "you"),
+        ("can", "you"),
+        ("would", "you"),
+        ("will", "you"),
+        ("you", "can"),
+        ("you", "could"),
+        ("you", "will"),
+        ("youll",),
+        ("you", "should"),
+        ("you", "might"),
+        ("would", "you", "mind"),
+        ("do", "you", "mind"),
+        ("would", "you", "be", "so", "kind", "as", "to"),
+        ("would", "you", "be", "able", "to"),
+        ("are", "you", "able", "to"),
+        ("i", "was", "wondering", "if", "you", "could"),
+        ("i", "wonder", "if", "you", "could"),
+        ("is", "it", "possible", "for", "you", "to"),
+        ("would", "it", "be", "possible", "to"),
+        ("it", "would", "be", "great", "if", "you", "could"),
+        ("it", "would", "be", "nice", "if", "you", "could"),
+        ("id", "appreciate", "it", "if", "you", "could"),
+        ("i", "want", "you", "to"),
+        ("i", "need", "you", "to"),
+        ("i", "would", "like", "you", "to"),
+        ("id", "like", "you", "to"),
+        ("i", "would", "love", "it", "if", "you", "could"),
+        ("id", "love", "it", "if", "you", "could"),
+        ("i", "want", "to"),
+        ("i", "need", "to"),
+        ("id", "like", "to"),
+        ("i", "would", "like", "to"),
+        ("if", "you", "can"),
+        ("if", "you", "could"),
+        ("if", "possible"),
+        ("when", "you", "can"),
+        ("when", "you", "get", "a", "chance"),
+        ("when", "you", "have", "a", "moment"),
+        ("when", "you", "have", "a", "minute"),
+        ("when", "you", "have", "a", "second"),
+        ("right", "now"),
+        ("right", "away"),
+        ("as", "soon", "as", "possible"),
+        ("real", "quick"),
+        ("for", "a", "second"),
+        ("do", "me", "a", "favor"),
+        ("do", "me", "a", "favour"),
+        ("excuse", "me"),
+        ("all", "right"),
+        ("hey", "there"),
+        ("hi", "there"),
+        ("go", "and"),
+        ("come", "and"),
+        ("run", "and"),
+        ("hurry", "and"),
+        ("try", "to"),
+        ("try", "and"),
+        ("thank", "you"),
+        ("let", "us"),
+        ("i", "think"),
+        ("i", "guess"),
+        ("i", "believe"),
+        ("i", "suppose"),
+        ("most", "likely"),
+    ]
 )
+# A wish stands for "bring me": "I'd like the cup", "can I have my book"
+WISHES = PhraseTable(
+    [
+        ("i", "would", "like"),
+        ("id", "like"),
+        ("i", "want"),
+        ("i", "need"),
+        ("i", "would", "love"),
+        ("id", "love"),
+        ("can", "i", "have"),
+        ("could", "i", "have"),
+        ("can", "i", "get"),
+        ("could", "i", "get"),
+        ("may", "i", "have"),
+        ("can", "we", "have"),
+        ("id", "like", "to", "have"),
+        ("i", "would", "like", "to", "have"),
+        ("i", "want", "to", "have"),
+    ]
+)
+WISH_VERB = ("bring", "me")
+# A description between a noun and its preposition: "the cup sitting on the table", "the book that is on the
+# desk", "the can which I left in the kitchen"; dropped when a preposition follows
+DESCRIPTIONS = PhraseTable(
+    [
+        *[
+            (rel, *verb)
+            for rel in ("that", "which")
+            for verb in [("is",), ("are",), ("was",), ("were",), ("should", "be"), ("might", "be"), ("i", "left")]
+            + [("you", "left"), ("sits",), ("lies",), ("stands",), ("i", "put"), ("is", "sitting")]
+        ],
+        ("thats",),
+        ("i", "left"),
+        ("you", "left"),
+        *[(w,) for w in "sitting lying laying standing resting located placed kept stored left lies sits".split()],
+    ]
+)
+# Contractions whose parts the grammar reads: "it's on the desk", "that's on the table"
+CONTRACTIONS: dict[str, tuple[str, ...]] = {
+    "its": ("it", "is"),
+    "thats": ("that", "is"),
+    "theyre": ("they", "are"),
+    "theres": ("there", "is"),
+}
+# Words before "'s" that make a contraction, not a possessive ("it's", "where's", "let's")
+CONTRACTED_S = frozenset({"it", "that", "where", "what", "there", "here", "let", "who", "he", "she"})
+# A statement of where the object is: "it should be on the desk" (the subject is the object), "I left it on the
+# desk" (a person, then the object); then prepositional phrases
+BE_WORDS: dict[tuple[str, ...], str] = dict.fromkeys(
+    [("is",), ("are",), ("was",), ("were",), ("should", "be"), ("must", "be"), ("might", "be"), ("may", "be")]
+    + [("could", "be"), ("will", "be"), ("would", "be"), ("ought", "to", "be"), ("is", "usually"), ("is", "still")],
+    LOCATED,
+)
+LEFT_WORDS: dict[tuple[str, ...], str] = dict.fromkeys(
+    [("left",), ("put",), ("placed",), ("saw",), ("last", "saw"), ("last", "left"), ("last", "put")], LOCATED
+)
+STATEMENT_SUBJECTS = frozenset({"it", "they", "this", "that"})
+PERSONS = frozenset({"i", "you", "we", "he", "she", "someone", "somebody"})
 SPLIT_WORDS = frozenset({"and", "then", "also", "finally", "afterwards", "afterward"})
-SPLIT_PHRASES = (("after", "that"), ("when", "done"), ("once", "done"))
+SPLIT_PHRASES = PhraseTable([("after", "that"), ("when", "done"), ("once", "done"), ("when", "youre", "done")])
 NEGATIONS = frozenset({"not", "dont", "never", "no", "without", "nothing", "doesnt"})
-PRONOUNS = frozenset({"it", "them", "this", "that", "one", "these", "those"})
-DETERMINERS = frozenset({"the", "a", "an", "my", "your", "our", "some", "this", "that", "these", "those"})
+PRONOUNS = frozenset({"it", "them", "this", "that", "one", "these", "those", "they"})
+DETERMINERS = frozenset(
+    {"the", "a", "an", "my", "your", "our", "his", "her", "their", "some", "this", "that", "these", "those", "any"}
+)
 QUANTITIES = frozenset({"two", "three", "four", "five", "both", "all", "every", "each", "several", "many"})
 USER_WORDS = frozenset({"me", "us"})
+# Words that name no object: refused, not taken as an open-vocabulary class
+VAGUE_NOUNS = frozenset({"something", "anything", "everything", "thing", "stuff", "object", "item", "what"})
 # Size, material and state words: accepted before a noun and ignored (the map knows only class and colour)
 IGNORED_MODIFIERS = frozenset(
     """big small large little tiny huge empty full plastic metal metallic wooden wood glass paper cardboard open
@@ -123,3 +254,19 @@ PARTICLES = frozenset({"up", "down", "away", "over", "back", "here", "there", "t
 BOUNDARY_STARTS = frozenset(w for p in PREPOSITIONS for w in p[:1]) | PARTICLES | USER_WORDS
 
 TOKEN = re.compile(r"[a-z0-9]+|[.!?;,:]")
+
+
+def _ing_form(verb: str) -> str:
+    """A verb's -ing form by the spelling rules: bring -> bringing, take -> taking, get -> getting."""
+    if verb.endswith("ie"):
+        return verb[:-2] + "ying"
+    if verb.endswith("e") and not verb.endswith("ee"):
+        return verb[:-1] + "ing"
+    if len(re.findall("[aeiou]+", verb)) == 1 and re.search("[^aeiou][aeiou][^aeiouwxy]$", verb):
+        return verb + verb[-1] + "ing"
+    return verb + "ing"
+
+
+# -ing form -> verb, for the first word of every verb: "would you mind bringing ..." reads "bring"
+_QUESTION_WORDS = frozenset({"where", "wheres", "is", "are", "have", "did", "do", "any", "im", "i", "were"})
+GERUNDS: dict[str, str] = {_ing_form(key[0]): key[0] for key in VERBS if key[0] not in _QUESTION_WORDS}

@@ -121,8 +121,8 @@ def test_the_issues_phrasings():
         ),
         (
             "place the book lying on the floor in the blue box",
-            None,
-        ),  # "lying" is not understood: refused below, not guessed
+            (PICK_ONLY, "book", None, {("on", "floor")}, ("box", "blue"), None),
+        ),
         (
             "go to the kitchen and get the cup",
             (PICK_ONLY, "cup", None, {("in_room", "kitchen")}, ("box", "blue"), None),
@@ -156,11 +156,7 @@ def test_the_issues_phrasings():
     ],
 )
 def test_variants(text, expected):
-    if expected is None:
-        with pytest.raises(TaskParseError, match="'lying'"):
-            parse_instruction(text)
-    else:
-        assert summary(text) == expected
+    assert summary(text) == expected
 
 
 def test_the_prompt_names_the_colour_and_the_canonical_class():
@@ -209,7 +205,7 @@ def test_world_room_names_are_understood_when_given():
         ("   ", "asks for nothing"),
         ("hello", "'hello'"),
         ("Hello robot!", "asks for nothing"),
-        ("dance", "'dance': it has no action"),
+        ("dance", "'dance' is not an action the robot knows"),
         ("put it in the blue box", "'it' in 'put it in the blue box': it refers to no object"),
         ("place in the blue box", "'place' needs an object"),
         ("drop it in the box and come back", "refers to no object"),

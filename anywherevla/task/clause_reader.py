@@ -54,6 +54,7 @@ from anywherevla.task.lexicon import (
     PREPOSITIONS,
     PRONOUNS,
     QUANTITIES,
+    QUESTION_AUXILIARIES,
     QUESTION_ENDINGS,
     RETURN,
     SPLIT_PHRASES,
@@ -121,19 +122,26 @@ class ClauseReader:
     def _tokens(self, text: str) -> list[str]:
         lowered = _POSSESSIVE.sub(lambda m: m.group(1) + "s" if m.group(1) in CONTRACTED_S else "the", text.lower())
         tokens = TOKEN.findall(lowered.replace("'", "").replace("\u2019", ""))
-        kept: list[str] = []
+        # fillers first ("I'd really like" is a wish), keeping a wish that a shorter filler starts ("I want to have")
+        unfilled: list[str] = []
         i = 0
         while i < len(tokens):
-            filler = FILLERS.match(tokens, i)
-            wish = WISHES.match(tokens, i)
+            filler, wish = FILLERS.match(tokens, i), WISHES.match(tokens, i)
             if filler is not None and (wish is None or len(filler) >= len(wish)):
                 i += len(filler)
                 continue
+            span = len(wish) if wish is not None else 1
+            unfilled.extend(tokens[i : i + span])
+            i += span
+        kept: list[str] = []
+        i = 0
+        while i < len(unfilled):
+            wish = WISHES.match(unfilled, i)
             if wish is not None:
                 kept.extend(WISH_VERB)
                 i += len(wish)
                 continue
-            token = tokens[i]
+            token = unfilled[i]
             if token in NEGATIONS:
                 raise TaskParseError(
                     f"did not understand {token!r} in {text.strip()!r}: negations are not understood; "
@@ -168,7 +176,7 @@ class ClauseReader:
         text = " ".join(words)
         words, verb_words, verb = _verb(words)
         if verb is None:
-            statement = self._statement(words, text)
+            statement = self._statement(words, text) or self._topic(words, text)
             if statement is not None:
                 return statement
             raise TaskParseError(f"did not understand {text!r}: {self._why_no_action(words)}", self.text)
@@ -176,6 +184,9 @@ class ClauseReader:
         if verb == FIND and len(words) > len(verb_words) + 1 and words[-1] in QUESTION_ENDINGS:
             words = words[:-1]  # "do you know where my book is"
         i = len(verb_words)
+        if verb_words == ("where",):
+            while i < len(words) and words[i] in QUESTION_AUXILIARIES:
+                i += 1
         if i < len(words) and words[i] in USER_WORDS and verb in (PICK, BRING, FIND):
             clause.recipient = True
             i += 1
@@ -241,6 +252,22 @@ class ClauseReader:
                 )
             return clause
         return None
+
+    def _topic(self, words: list[str], text: str) -> Clause | None:
+        """A clause that only names the object, with where it is ("the bottle on the counter, could you bring it
+        to me?"); None when ``words`` is not an object's noun phrase and prepositional phrases."""
+        try:
+            np, i = self.noun_phrase(words, 0)
+        except TaskParseError:
+            return None
+        if np is None or np.kind != "object":
+            return None
+        clause = Clause(LOCATED, "", obj=np, text=text)
+        while i < len(words):
+            if _longest(words, i, PREPOSITIONS)[1] is None:
+                return None
+            i = self._complement(words, i, clause)
+        return clause
 
     def _particle_before_object(self, words: list[str], i: int, clause: Clause) -> int:
         """ "bring back the cup", "hand over the book": a particle between the verb and its object."""
@@ -337,10 +364,17 @@ class ClauseReader:
         return end
 
     def _to_destination(self, words: list[str], i: int, clause: Clause, prefix: str = "") -> int:
-        """``words[i] == "to"``: "to me", "to the kitchen"."""
+        """``words[i] == "to"``: "to me", "to the kitchen"; "to me in the living room" is that room."""
         if i + 1 < len(words) and words[i + 1] in USER_WORDS:
+            end = i + 2
+            if _longest(words, end, PREPOSITIONS)[1] == IN:
+                np, after = self.noun_phrase(words, end + 1)
+                if np is not None and np.kind == "room":
+                    text = prefix + " ".join(words[i:after])
+                    self._set_destination(clause, Destination("room", np.value, text=text))
+                    return after
             self._set_destination(clause, Destination("user", text=f"{prefix}to {words[i + 1]}"))
-            return i + 2
+            return end
         np, end = self.noun_phrase(words, i + 1)
         if np is not None and np.kind == "room":
             self._set_destination(clause, Destination("room", np.value, text=prefix + " ".join(words[i:end])))
@@ -353,7 +387,7 @@ class ClauseReader:
         raise TaskParseError(f"did not understand {what!r} in {clause.text!r}: {hint}", self.text)
 
     def _set_destination(self, clause: Clause, destination: Destination) -> None:
-        if clause.destination is not None and clause.destination != destination:
+        if clause.destination is not None and not clause.destination.same_place(destination):
             raise TaskParseError(
                 f"did not understand {clause.text!r}: it names two destinations "
                 f"({describe_destination(clause.destination)}, {describe_destination(destination)})",
@@ -511,6 +545,7 @@ def _without_descriptions(words: list[str]) -> list[str]:
         match = DESCRIPTIONS.match(out, k)
         if match is not None and _longest(out, k + len(match), PREPOSITIONS)[1] is not None:
             del out[k : k + len(match)]
+            k = 1  # "which is lying on": "lying" first, then "which is"
             continue
         k += 1
     return out

@@ -120,6 +120,10 @@ class Destination:
         if (self.kind == "room") != (self.name is not None):
             raise ValueError("Destination: a room destination needs a name, a user destination has none")
 
+    def same_place(self, other: Destination) -> bool:
+        """Whether both name the same place, whatever the words ("me", "to me", "back")."""
+        return (self.kind, self.name) == (other.kind, other.name)
+
     def to_dict(self) -> dict:
         out = {"kind": self.kind}
         if self.name is not None:

@@ -97,7 +97,7 @@ class GraphBuilder:
             # going somewhere before the object is named is where to look for it
             task.search_room = destination
             return
-        if task.destination is not None and task.destination != destination:
+        if task.destination is not None and not task.destination.same_place(destination):
             raise TaskParseError(
                 f"did not understand {clause.text!r}: the robot was already told to end at "
                 f"{describe_destination(task.destination)} and cannot also end at {describe_destination(destination)}",
@@ -242,7 +242,7 @@ class GraphBuilder:
             raise TaskParseError(f"did not understand {text.strip()!r}: {reason}", text)
         if not task.acted:
             raise TaskParseError(
-                f"did not understand {text.strip()!r}: it says where {task.target_text!r} is but not what to do "
+                f"did not understand {text.strip()!r}: it names {task.target_text!r} but not what to do with it "
                 f"(e.g. 'bring me the {task.target.value}', 'find the {task.target.value}')",
                 text,
             )

@@ -42,6 +42,14 @@ VERBS: dict[tuple[str, ...], str] = {
     **dict.fromkeys(
         [("where", "did", "i", "leave"), ("where", "did", "i", "put"), ("where", "did", "you", "put")], FIND
     ),
+    ("where",): FIND,
+    **dict.fromkeys(
+        [("find", "where"), ("find", "out", "where"), ("tell", "me", "where"), ("show", "me", "where")], FIND
+    ),  # "where could my book be": the auxiliaries after it are skipped
+    **dict.fromkeys([("help", "me", "find"), ("help", "me", "look", "for"), ("help", "us", "find")], FIND),
+    **dict.fromkeys([("i", "cant", "find"), ("i", "cannot", "find"), ("i", "lost"), ("ive", "lost")], FIND),
+    **dict.fromkeys([("see", "if", "there", "is"), ("check", "if", "there", "is"), ("see", "if", "theres")], FIND),
+    **dict.fromkeys([("check", "if", "theres"), ("check", "whether", "there", "is"), ("i", "have", "lost")], FIND),
     **dict.fromkeys([("im", "look", "for"), ("i", "am", "look", "for"), ("were", "look", "for")], FIND),
     **dict.fromkeys(
         [("go", "to"), ("navigate", "to"), ("drive", "to"), ("move", "to"), ("head", "to"), ("walk", "to")], GOTO
@@ -54,7 +62,9 @@ KNOWN_VERBS = "pick up, grab, take, get, put, place, drop, bring, fetch, give, c
 # Words that only say the robot is to move before the real verb: "go find", "go get", "come grab"
 MOTION_PREFIXES = frozenset({"go", "come", "run", "hurry"})
 # A finite verb after "where is ..." that the question ends with: "do you know where my book is"
-QUESTION_ENDINGS = frozenset({"is", "are", "went", "be"})
+QUESTION_ENDINGS = frozenset({"is", "are", "went", "be", "gone", "go"})
+# Auxiliaries between "where" and the object: "where could my book be", "where has the cup gone"
+QUESTION_AUXILIARIES = frozenset({"is", "are", "could", "would", "might", "may", "can", "did", "does", "was", "has"})
 
 # Prepositions -> what they say about the noun phrase after them
 SOURCE, ON, ONTO, IN, INTO, AT, NEAR = "source", "on", "onto", "in", "into", "at", "near"
@@ -63,6 +73,11 @@ PREPOSITIONS: dict[tuple[str, ...], str] = {
     ("off",): SOURCE,
     ("off", "of"): SOURCE,
     ("out", "of"): SOURCE,
+    ("from", "on"): SOURCE,
+    ("from", "on", "top", "of"): SOURCE,
+    ("from", "in"): SOURCE,
+    ("from", "inside"): SOURCE,
+    ("from", "off"): SOURCE,
     ("on", "top", "of"): ON,
     ("on",): ON,
     ("upon",): ON,
@@ -108,8 +123,12 @@ FILLERS = PhraseTable(
     [
         *[(w,) for w in "please pls plz kindly hey hi hello yo robot hermesbot ok okay alright now just".split()],
         *[(w,) for w in "first quickly carefully gently thanks lets um umm uh er erm oh so well sorry".split()],
-        *[(w,) for w in "buddy probably maybe perhaps somewhere likely possibly asap again".split()],
+        *[(w,) for w in "buddy probably maybe perhaps somewhere likely possibly asap again really actually".split()],
         ("could", "you"),
+        ("could", "u"),
+        ("can", "u"),
+        ("would", "u"),
+        ("will", "u"),
         ("can", "you"),
         ("would", "you"),
         ("will", "you"),

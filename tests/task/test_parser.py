@@ -227,7 +227,7 @@ def test_world_room_names_are_understood_when_given():
         ("pick up the red blue bottle", "two colours"),
         ("put the box in the box", "could be the blue box itself"),
         ("put the blue box in the blue box", "name its colour"),
-        ("the cup on the shelf", "names 'the cup' but no action"),
+        ("the cup on the shelf", "names 'the cup' but not what to do"),
         ("find", "'find' needs an object"),
     ],
 )

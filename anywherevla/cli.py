@@ -39,7 +39,16 @@ def _add_tour(sub) -> None:
 def _add_parse(sub) -> None:
     parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
     parse.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
-    parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
+    parse.add_argument(
+        "--world",
+        default=None,
+        help="read it for this simulated world (name or world file): its rooms, furniture and object classes",
+    )
+    parse.add_argument(
+        "--open-vocabulary",
+        action="store_true",
+        help="the robot's open-vocabulary detector (OWLv2, Grounding DINO): any noun is an object to look for",
+    )
 
 
 def _add_config(sub) -> None:
@@ -145,18 +154,39 @@ def _cmd_tour(args) -> int:
     return EXIT_OK
 
 
-def _cmd_parse(args) -> int:
-    from anywherevla.task import TaskParseError, parse_instruction
+def _parse(instruction: str, world=None, open_vocabulary: bool = False):
+    """The instruction's task graph, or None after printing why it is not one (exit 2).
 
-    rooms = ()
+    In a simulated world the detector finds the world's objects only, so a task naming another class is
+    refused with the classes the world has; ``open_vocabulary``: the robot's detector, which looks for any noun.
+    Without either: the vocabulary's built-in classes."""
+    from anywherevla.task import TaskParseError, parse_instruction, require_object_classes
+
+    rooms = [] if world is None else [room.name for room in world.rooms]
+    furniture = [] if world is None else [f.name for f in world.furniture]
+    try:
+        graph = parse_instruction(
+            instruction,
+            room_names=rooms,
+            furniture_names=furniture,
+            open_vocabulary=open_vocabulary or world is not None,
+        )
+        if world is not None and not open_vocabulary:
+            require_object_classes(graph, [obj.cls for obj in world.objects])
+    except TaskParseError as err:
+        print(f"anywherevla: {err}", file=sys.stderr)
+        return None
+    return graph
+
+
+def _cmd_parse(args) -> int:
+    world = None
     if args.world is not None:
         from anywherevla.sim.world import load_world
 
-        rooms = [room.name for room in load_world(args.world).rooms]
-    try:
-        graph = parse_instruction(args.instruction, room_names=rooms)
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
+        world = load_world(args.world)
+    graph = _parse(args.instruction, world, args.open_vocabulary)
+    if graph is None:
         return EXIT_BAD_INPUT
     print(graph.to_json())
     return EXIT_OK
@@ -208,14 +238,11 @@ def _cmd_run(args) -> int:
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.sim.world import load_world
-    from anywherevla.task import TaskParseError, parse_instruction
 
     config = _settings(args)
     world = load_world(args.world)  # a bad world is refused before anything starts
-    try:
-        graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
+    graph = _parse(args.instruction, world)
+    if graph is None:
         return EXIT_BAD_INPUT
     bad = _bad_policy(config.policy.path)
     if bad:

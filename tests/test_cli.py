@@ -53,3 +53,13 @@ def test_a_closed_pipe_ends_quietly(argv):
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err.decode()
     assert b"Traceback" not in err and b"BrokenPipeError" not in err, err.decode()
+
+
+def test_run_refuses_an_object_the_simulated_world_lacks_before_starting(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "pick up the stapler", "--world", "apartment", "--out", str(out), "--quiet"]) == 2
+    assert (
+        "the simulated world has no stapler; it has: bottle, cup, can, book, apple, bowl, box"
+        in capsys.readouterr().err
+    )
+    assert not out.exists()

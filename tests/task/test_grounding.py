@@ -268,3 +268,13 @@ def test_the_grounder_reads_map_names_as_the_object_classes_it_is_given(scene):
     # a colour in the map's name is read against the given classes as against the built-in ones
     black = parse_instruction("pick up the white laptop", object_classes=["laptop", "box"]).target
     assert not grounder.choose(black, [laptop]).found
+
+
+def test_an_open_vocabulary_target_is_grounded_by_the_detectors_query(scene):
+    _, grid, objects = scene
+    stapler = obj(8, "red stapler", on_top((2.2, 2.9), 0.75, (0.15, 0.04, 0.05)))
+    grey = obj(9, "gray stapler", on_top((2.4, 2.9), 0.75, (0.15, 0.04, 0.05)))
+    wanted = parse_instruction("pick up the red stapler on the table", open_vocabulary=True).target
+    result = Grounder(lambda: grid, ROOMS).choose(wanted, [*objects, grey, stapler])
+    assert result.found and result.object.id == 8
+    assert sorted(c.object_id for c in result.candidates) == [8, 9]  # both are staplers, one is red

@@ -64,3 +64,19 @@ def test_usage_errors_are_exit_2():
 def test_the_command_line_exit_code_of_a_non_task_is_2():
     bad = subprocess.run([sys.executable, "-m", "anywherevla.cli", "parse", "hello"], capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stdout == "" and "did not understand 'hello'" in bad.stderr
+
+
+def test_in_a_simulated_world_an_object_it_lacks_is_exit_2_with_its_classes(capsys):
+    assert main(["parse", "pick up the stapler", "--world", "apartment"]) == 2
+    err = capsys.readouterr().err
+    assert "the simulated world has no stapler; it has: bottle, cup, can, book, apple, bowl, box" in err
+    assert main(["parse", "bring me the bowl on the meeting table", "--world", "lab"]) == 0
+    relation = json.loads(capsys.readouterr().out)["target"]["relations"][0]
+    assert (relation["reference"], relation["names"]) == ("table", ["meeting_table"])
+
+
+def test_the_robots_open_vocabulary(capsys):
+    assert main(["parse", "pick up the stapler", "--open-vocabulary"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["target"]["class"] == "stapler" and out["detector_queries"] == ["stapler"]
+    assert out["vla_prompt"] == "Pick up the stapler and place it in the blue box"

@@ -58,7 +58,8 @@ class Relation:
 
 @dataclass(frozen=True)
 class TargetObject:
-    """The object to find (and pick): a simulator object class, its attributes and its relations."""
+    """The object to find (and pick): its class (one the detector in use knows, or with an open vocabulary any
+    noun phrase: "stapler"), its attributes and its relations."""
 
     class_name: str
     color: str | None = None

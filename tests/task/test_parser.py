@@ -304,18 +304,20 @@ def test_deterministic_and_under_a_millisecond_a_sentence():
     assert best < 1e-3
 
 
-def test_any_word_salad_is_a_graph_or_a_task_parse_error():
+@pytest.mark.parametrize("open_vocabulary", [False, True])
+def test_any_word_salad_is_a_graph_or_a_task_parse_error(open_vocabulary):
     words = (
         "pick up grab take get put place drop bring fetch give me it the a red blue box bottle cup can table shelf "
         "kitchen living room floor from on in into onto next to near back here return come find go approach and "
-        "then , . ? ! of water for us over down up this that them two cabinet sofa counter top inside out off by"
+        "then , . ? ! of water for us over down up this that them two cabinet sofa counter top inside out off by "
+        "would you mind id like i where is should be sitting which left my stapler meeting its they look bringing"
     ).split()
     rng = random.Random(0)
     parsed = 0
     for _ in range(3000):
         text = " ".join(rng.choice(words) for _ in range(rng.randint(0, 12)))
         try:
-            graph = parse_instruction(text)
+            graph = parse_instruction(text, open_vocabulary=open_vocabulary)
         except TaskParseError as err:
             assert "did not understand" in str(err) or "must be text" in str(err)
             continue

@@ -57,6 +57,7 @@ from anywherevla.task.lexicon import (
     QUESTION_AUXILIARIES,
     QUESTION_ENDINGS,
     RETURN,
+    SPELLINGS,
     SPLIT_PHRASES,
     SPLIT_WORDS,
     STATEMENT_SUBJECTS,
@@ -68,9 +69,10 @@ from anywherevla.task.lexicon import (
     WISHES,
 )
 from anywherevla.task.parse_errors import TaskParseError, describe_destination, kind_words, target_word
-from anywherevla.vocabulary import FLOOR_WORDS, color_name, furniture_type, object_class, singular
+from anywherevla.vocabulary import CLASS_SYNONYMS, FLOOR_WORDS, color_name, furniture_type, object_class, singular
 
 _POSSESSIVE = re.compile(r"([a-z0-9]+)['\u2019]s\b")
+_DASH = re.compile(r"\s[-\u2013\u2014]+\s")
 
 
 @dataclass(frozen=True)
@@ -121,7 +123,9 @@ class ClauseReader:
     # ----- steps 1 and 2 ------------------------------------------------------------------------------------
     def _tokens(self, text: str) -> list[str]:
         lowered = _POSSESSIVE.sub(lambda m: m.group(1) + "s" if m.group(1) in CONTRACTED_S else "the", text.lower())
-        tokens = TOKEN.findall(lowered.replace("'", "").replace("\u2019", ""))
+        lowered = _DASH.sub(", ", lowered)  # "the bottle on the table - grab it"
+        said = TOKEN.findall(lowered.replace("'", "").replace("\u2019", ""))
+        tokens = [word for token in said for word in SPELLINGS.get(token, (token,))]
         # fillers first ("I'd really like" is a wish), keeping a wish that a shorter filler starts ("I want to have")
         unfilled: list[str] = []
         i = 0
@@ -231,12 +235,17 @@ class ClauseReader:
             if left is not None and len(subject) == 1 and subject[0] in PERSONS:
                 clause = Clause(LOCATED, " ".join(words[: k + len(left_words)]), text=text)
                 clause.obj, i = self.noun_phrase(words, k + len(left_words))
-            elif be is not None and (
-                (len(subject) == 1 and subject[0] in STATEMENT_SUBJECTS) or subject[0] in DETERMINERS
-            ):
+            elif be is not None and _is_subject(subject):
                 clause = Clause(LOCATED, " ".join(words[: k + len(be_words)]), text=text)
                 clause.obj = self.noun_phrase(subject, 0)[0]
                 i = k + len(be_words)
+                if i < len(words) and words[i] in DETERMINERS and clause.obj is not None:
+                    # "it's the red one on the table", "that is my cup": what the subject is
+                    said, i = self.noun_phrase(words, i)
+                    if said is None or said.kind not in ("object", "pronoun"):
+                        return None
+                    if clause.obj.kind == "pronoun":
+                        clause.obj = said
             else:
                 return None
             if clause.obj is None or i == len(words):
@@ -260,7 +269,7 @@ class ClauseReader:
             np, i = self.noun_phrase(words, 0)
         except TaskParseError:
             return None
-        if np is None or np.kind != "object":
+        if np is None or np.kind not in ("object", "pronoun"):
             return None
         clause = Clause(LOCATED, "", obj=np, text=text)
         while i < len(words):
@@ -410,6 +419,9 @@ class ClauseReader:
             body = body[1:]
         if len(body) == 1 and body[0] in PRONOUNS:
             return NounPhrase("pronoun", text=text), end
+        if body[-1] == "one" and len(body) > 1:  # "the red one": the object named before, in red
+            color, _ = self._modifiers(body[:-1], text)
+            return NounPhrase("pronoun", color=color, text=text), end
         if body[0] in QUANTITIES:
             raise TaskParseError(
                 f"did not understand {text!r}: one instruction moves one object (say 'the {body[-1]}')",
@@ -513,7 +525,7 @@ class ClauseReader:
                 if color not in (None, c):
                     raise TaskParseError(f"did not understand {text!r}: two colours ({color}, {c})", self.text)
                 color = c
-            elif word not in IGNORED_MODIFIERS:
+            elif word not in IGNORED_MODIFIERS and not _names_a_thing(word):
                 raise TaskParseError(
                     f"did not understand {word!r} in {text!r}: only colours "
                     "(red, blue, ...) and room names (kitchen, ...) are understood before a name",
@@ -549,6 +561,12 @@ def _without_descriptions(words: list[str]) -> list[str]:
             continue
         k += 1
     return out
+
+
+def _names_a_thing(word: str) -> bool:
+    """Whether a word before a noun is itself a noun of the vocabulary, making a compound ("the fruit bowl",
+    "the soda can", "the book box"): still the head's class."""
+    return object_class(word) is not None or word in CLASS_SYNONYMS or furniture_type(word) is not None
 
 
 def _is_subject(words: list[str]) -> bool:

@@ -114,7 +114,9 @@ class GraphBuilder:
                     "(name the object to pick up)",
                     text,
                 )
-            return
+            if np.color is None:
+                return
+            np = NounPhrase("object", task.target.value, np.color, text=np.text)  # "the red one"
         if np.kind != "object":
             raise TaskParseError(
                 f"did not understand {np.text!r} in {clause.text!r}: the robot can {clause.verb_text} only a small "

@@ -118,17 +118,17 @@ class PhraseTable:
         return next((e for e in self._by_first.get(words[i], ()) if tuple(words[i : i + len(e)]) == e), None)
 
 
+_GOOD = ("great", "nice", "lovely", "helpful", "awesome", "wonderful", "good", "perfect")
 # Removed wherever they stand (longest first): politeness, the ways of asking, address, hedges, filler
 FILLERS = PhraseTable(
     [
-        *[(w,) for w in "please pls plz kindly hey hi hello yo robot hermesbot ok okay alright now just".split()],
+        *[(w,) for w in "please kindly hey hi hello yo robot hermesbot ok okay alright now just".split()],
         *[(w,) for w in "first quickly carefully gently thanks lets um umm uh er erm oh so well sorry".split()],
-        *[(w,) for w in "buddy probably maybe perhaps somewhere likely possibly asap again really actually".split()],
+        *[
+            (w,)
+            for w in "buddy probably maybe perhaps somewhere likely possibly asap again really actually quick".split()
+        ],
         ("could", "you"),
-        ("could", "u"),
-        ("can", "u"),
-        ("would", "u"),
-        ("will", "u"),
         ("can", "you"),
         ("would", "you"),
         ("will", "you"),
@@ -147,9 +147,15 @@ FILLERS = PhraseTable(
         ("i", "wonder", "if", "you", "could"),
         ("is", "it", "possible", "for", "you", "to"),
         ("would", "it", "be", "possible", "to"),
-        ("it", "would", "be", "great", "if", "you", "could"),
-        ("it", "would", "be", "nice", "if", "you", "could"),
-        ("id", "appreciate", "it", "if", "you", "could"),
+        # "it would be great if you could", "I'd appreciate it if you could", ...
+        *[
+            (*frame, "if", "you", modal)
+            for frame in [(it, *be, good) for it, *be in [("it", "would", "be"), ("itd", "be")] for good in _GOOD]
+            + [("i", "would", "appreciate", "it"), ("id", "appreciate", "it")]
+            for modal in ("could", "can")
+        ],
+        ("be", "so", "kind", "and"),
+        ("be", "a", "dear", "and"),
         ("i", "want", "you", "to"),
         ("i", "need", "you", "to"),
         ("i", "would", "like", "you", "to"),
@@ -232,6 +238,18 @@ DESCRIPTIONS = PhraseTable(
     ]
 )
 # Contractions whose parts the grammar reads: "it's on the desk", "that's on the table"
+# Casual spellings -> the words the grammar reads
+SPELLINGS: dict[str, tuple[str, ...]] = {
+    "gimme": ("give", "me"),
+    "wanna": ("want", "to"),
+    "gotta": ("have", "to"),
+    "lemme": ("let", "me"),
+    "u": ("you",),
+    "ya": ("you",),
+    "youd": ("you", "would"),
+    "pls": ("please",),
+    "plz": ("please",),
+}
 CONTRACTIONS: dict[str, tuple[str, ...]] = {
     "its": ("it", "is"),
     "thats": ("that", "is"),
@@ -258,6 +276,7 @@ NEGATIONS = frozenset({"not", "dont", "never", "no", "without", "nothing", "does
 PRONOUNS = frozenset({"it", "them", "this", "that", "one", "these", "those", "they"})
 DETERMINERS = frozenset(
     {"the", "a", "an", "my", "your", "our", "his", "her", "their", "some", "this", "that", "these", "those", "any"}
+    | {"one"}  # "one apple"; "the one" alone is a pronoun
 )
 QUANTITIES = frozenset({"two", "three", "four", "five", "both", "all", "every", "each", "several", "many"})
 USER_WORDS = frozenset({"me", "us"})

@@ -200,6 +200,61 @@
 - {say: "Pick up the bottle from the kitchen counter and bring it to me in the living room.", nodes: bring, class: bottle, rel: [on counter, in kitchen], to: living_room}
 - {say: "Fetch the can from on top of the cabinet.", nodes: bring, class: can, rel: [on cabinet], to: user}
 - {say: "Please grab a bottle, any bottle.", nodes: pick, class: bottle}
+- {say: "Fetch my book, the red one.", nodes: bring, class: book, color: red, to: user}
+- {say: "Bring me the cup, the one on the table.", nodes: bring, class: cup, rel: [on table], to: user}
+- {say: "Would you get my cup? It's the red one on the table.", nodes: pick, class: cup, color: red, rel: [on table]}
+- {say: "The bottle on the table - grab it.", nodes: pick, class: bottle, rel: [on table]}
+- {say: "Bring me an apple from the fruit bowl.", nodes: bring, class: apple, rel: [near bowl], to: user}
+- {say: "gimme the cup", nodes: bring, class: cup, to: user}
+- {say: "I wanna have the apple.", nodes: bring, class: apple, to: user}
+- {say: "Could ya fetch the bottle?", nodes: bring, class: bottle, to: user}
+- {say: "Please be so kind and bring me the book.", nodes: bring, class: book, to: user}
+- {say: "Quick, bring me the can!", nodes: bring, class: can, to: user}
+- {say: "It'd be great if you could fetch the bottle.", nodes: bring, class: bottle, to: user}
+- {say: "I would appreciate it if you could bring me the apple.", nodes: bring, class: apple, to: user}
+- {say: "Bring me one apple.", nodes: bring, class: apple, to: user}
+
+# ----- more everyday requests
+- {say: "Hey, would you grab the apple off the counter for me?", nodes: bring, class: apple, rel: [on counter], to: user}
+- {say: "Can you bring my cup over from the living room?", nodes: bring, class: cup, rel: [in living_room], to: user}
+- {say: "Please go fetch the blue book that's on the shelf in the bedroom.", nodes: bring, class: book, color: blue, rel: [on shelf, in bedroom], to: user}
+- {say: "I'd like a can from the kitchen.", nodes: bring, class: can, rel: [in kitchen], to: user}
+- {say: "Could I have the bowl that's on the dining table?", nodes: bring, class: bowl, rel: [on table], to: user}
+- {say: "Robot, where did you put my book?", nodes: find, class: book}
+- {say: "Go look for the green bottle.", nodes: find, class: bottle, color: green}
+- {say: "Grab the mug sitting by the sofa and put it in the blue box.", nodes: pick, class: cup, rel: [near sofa]}
+- {say: "Would you mind taking the can to the kitchen?", nodes: bring, class: can, to: kitchen}
+- {say: "I need my book. I left it on the bed.", nodes: bring, class: book, rel: [on bed], to: user}
+- {say: "Find the cup, it should be somewhere in the living room.", nodes: find, class: cup, rel: [in living_room]}
+- {say: "Bring the apple from the kitchen table to me, please.", nodes: bring, class: apple, rel: [on table, in kitchen], to: user}
+- {say: "Please could you get the red can off the floor?", nodes: pick, class: can, color: red, rel: [on floor]}
+- {say: "Go to the hall and look for a box.", nodes: find, class: box, rel: [in hall]}
+- {say: "Fetch me a bowl, please, it's in the kitchen.", nodes: bring, class: bowl, rel: [in kitchen], to: user}
+- {say: "Could you go and get my water bottle from the bedroom?", nodes: pick, class: bottle, rel: [in bedroom]}
+- {say: "Hey robot! Pick up the cup on the coffee table and bring it back here.", nodes: bring, class: cup, rel: [on table], to: user}
+- {say: "Would you kindly put the apple in the red bowl?", nodes: pick, class: apple, place: red bowl}
+- {say: "Where's my red mug?", nodes: find, class: cup, color: red}
+- {say: "I'm looking for the book that was on the desk.", nodes: find, class: book, rel: [on desk]}
+- {say: "Could you bring the bottle lying next to the bed to me?", nodes: bring, class: bottle, rel: [near bed], to: user}
+- {say: "Take the bowl off the counter and bring it to the living room.", nodes: bring, class: bowl, rel: [on counter], to: living_room}
+- {say: "Get me my notebook from the office, please.", nodes: bring, class: book, rel: [in office], to: user}
+- {say: "Have you seen the apple? I think it's in the kitchen.", nodes: find, class: apple, rel: [in kitchen]}
+- {say: "Can you help me find my cup? It might be on the counter.", nodes: find, class: cup, rel: [on counter]}
+- {say: "Go grab me a can.", nodes: bring, class: can, to: user}
+- {say: "Bring the red cup that is on the table here.", nodes: bring, class: cup, color: red, rel: [on table], to: user}
+- {say: "Please find the book and then come back to me.", nodes: find_return, class: book, to: user}
+- {say: "Would you be able to bring me the bowl from the shelf?", nodes: bring, class: bowl, rel: [on shelf], to: user}
+- {say: "Collect the bottle from the bedroom and drop it in the blue box.", nodes: pick, class: bottle, rel: [in bedroom]}
+- {say: "Grab the book from the table in the living room, thanks.", nodes: pick, class: book, rel: [on table, in living_room]}
+- {say: "Is there a bottle on the kitchen counter?", nodes: find, class: bottle, rel: [on counter, in kitchen]}
+- {say: "Can you go to the bedroom and bring me the book?", nodes: bring, class: book, rel: [in bedroom], to: user}
+- {say: "Okay, so I'd like the apple that's next to the bowl.", nodes: bring, class: apple, rel: [near bowl], to: user}
+- {say: "Bring over the green bottle.", nodes: bring, class: bottle, color: green, to: user}
+- {say: "Could you put my cup in your box and come back?", nodes: bring, class: cup, to: user}
+- {say: "My cup is in the kitchen; could you fetch it for me?", nodes: bring, class: cup, rel: [in kitchen], to: user}
+- {say: "Deliver the apple to the bedroom, please.", nodes: bring, class: apple, to: bedroom}
+- {say: "Find my book, please. You'll probably find it on the sofa.", nodes: find, class: book, rel: [on sofa]}
+- {say: "Pick up the can that's lying on the floor in the hall.", nodes: pick, class: can, rel: [on floor, in hall]}
 
 # ----- open vocabulary (the robot's detector looks for any noun)
 - {say: "pick up the stapler", open: true, nodes: pick, class: stapler}
@@ -256,7 +311,6 @@
 - {say: "Bring me a cup if there is one in the kitchen.", limitation: "conditions (if there is one)"}
 - {say: "Take the cup to John.", limitation: "people by name as destinations"}
 - {say: "Bring me the cup you saw earlier.", limitation: "references to earlier missions (the cup you saw)"}
-- {say: "Fetch my book, the red one.", limitation: "apposition (the red one) after the object"}
 - {say: "After you find the cup, bring it to me.", limitation: "subordinate clauses (after you find ...)"}
 - {say: "Put the cup under the table.", limitation: "prepositions other than on / in / near / from (under, behind)"}
 - {say: "Is the cup in the kitchen?", limitation: "yes/no questions about the world"}
@@ -264,6 +318,8 @@
 - {say: "Could you tidy up the kitchen?", limitation: "tasks that are not about one object (tidy up)"}
 - {say: "Bring me the bottle that is not on the table.", limitation: "negated descriptions"}
 - {say: "Get me the cup and then the bowl.", limitation: "more than one object in one instruction"}
+- {say: "Could you get me something from the kitchen, the red cup?", limitation: "the object named after a vague word (something ..., the red cup)"}
+- {say: "Bring me the blue one.", limitation: "an object named only by 'one', with nothing before it"}
 - {say: "Put the apple in the bowl on the table.", limitation: "where the place container is (the bowl on the table)"}
 - {say: "Find the book and come back to tell me.", limitation: "reporting back (tell me, show me)"}
 - {say: "Grab me a soda can from the fridge.", limitation: "furniture types beyond table, desk, shelf, counter, cabinet, chair, sofa, bed"}

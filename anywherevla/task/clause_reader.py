@@ -438,6 +438,8 @@ class ClauseReader:
             kind, value = self._category(" ".join(nouns[start:]), " ".join(body[start:]))
             if kind == "furniture":
                 return self._furniture(nouns, start, value, text)
+            if kind == "object" and self.open_vocabulary and not self._known_modifiers(nouns[:start]):
+                return self._open_object(nouns, text)  # "the reading glasses": a class of its own
             if kind is not None:
                 color, room = self._modifiers(nouns[:start], text)
                 return NounPhrase(kind, value, color, room, text)
@@ -506,6 +508,14 @@ class ClauseReader:
         if phrase in FLOOR_WORDS:
             return "floor", "floor"
         return None, ""
+
+    def _known_modifiers(self, words: list[str]) -> bool:
+        """Whether every word is one :meth:`_modifiers` reads (a colour, a room, a size, a compound noun)."""
+        try:
+            self._modifiers(words, "")
+        except TaskParseError:
+            return False
+        return True
 
     def _modifiers(self, words: list[str], text: str) -> tuple[str | None, str | None]:
         color = room = None

@@ -274,7 +274,7 @@ class Grounder:
         )
 
     def _class_and_color(self, target: TargetObject, obj: SemanticObject) -> tuple[bool, str]:
-        cls, color = self._class_of(obj)
+        cls, color = self._class_of(obj, target.class_name)
         if cls != target.class_name:
             return False, f"a {target.class_name}: it is mapped as '{obj.class_name}'"
         if target.color is None:
@@ -326,7 +326,7 @@ class Grounder:
         for other in ctx.objects:
             if other.id == obj.id or other.confidence < self.config.reference_min_confidence:
                 continue
-            cls, color = self._class_of(other)
+            cls, color = self._class_of(other, relation.reference)
             if cls != relation.reference:
                 continue
             if relation.reference_color is not None and color != relation.reference_color:
@@ -434,14 +434,18 @@ class Grounder:
     def _room_list(self) -> str:
         return ", ".join(r.name for r in self.rooms) or "none given"
 
-    def _class_of(self, obj: SemanticObject) -> tuple[str | None, str | None]:
-        """The map object's class and colour, read from its name; a name of no known class is its own class
-        (an open-vocabulary detector's query: "red stapler" is a red stapler)."""
+    def _class_of(self, obj: SemanticObject, wanted: str) -> tuple[str | None, str | None]:
+        """The map object's class and colour, read from its name: ``wanted`` when the name, less its colour, is
+        that class (an open-vocabulary query: "shiny bottle", "red stapler"); else one of the known classes; else
+        the name itself."""
+        name, color = split_color(obj.class_name)
+        if name == wanted:
+            return name, color
         cls, color = parse_class_name(obj.class_name, self.object_classes)
-        return (cls, color) if cls is not None else split_color(obj.class_name)
+        return (cls, color) if cls is not None else (name, color)
 
     def _same_class(self, target: TargetObject, obj: SemanticObject) -> bool:
-        return self._class_of(obj)[0] == target.class_name
+        return self._class_of(obj, target.class_name)[0] == target.class_name
 
 
 def _bottom_height(obj: SemanticObject) -> float:

@@ -272,6 +272,14 @@
 - {say: "Take the mug to the kitchen.", open: true, nodes: bring, class: cup, to: kitchen}
 - {say: "Go find my charger. It should be on the desk in office b.", open: true, world: lab, nodes: find, class: charger, rel: [on desk, in office_b]}
 - {say: "Would you mind getting me the yellow sponge lying on the kitchen counter?", open: true, nodes: bring, class: sponge, color: yellow, rel: [on counter, in kitchen], to: user}
+- {say: "Could you bring me my reading glasses from the nightstand?", open: true, nodes: bring, class: reading glass, rel: [on cabinet], to: user}
+- {say: "Grab the TV remote off the couch.", open: true, nodes: pick, class: tv remote, rel: [on sofa]}
+- {say: "Please find my car keys.", open: true, nodes: find, class: car key}
+- {say: "Pick up the teddy bear lying on the floor.", open: true, nodes: pick, class: teddy bear, rel: [on floor]}
+- {say: "Go get the blue umbrella by the door.", open: true, nodes: pick, class: umbrella, color: blue, rel: [near door]}
+- {say: "pick up the shiny bottle", open: true, nodes: pick, class: shiny bottle}
+- {say: "Bring me the stapler on the meeting table.", open: true, world: lab, nodes: bring, class: stapler, rel: [on table=meeting_table], to: user}
+- {say: "Bring me the charger that's plugged in next to the bed.", open: true, limitation: "descriptions by an unknown verb (plugged in)"}
 - {say: "bring me something", open: true, refuse: "does not name an object"}
 - {say: "bring me the table", open: true, refuse: "only a small object"}
 - {say: "throw the ball", open: true, refuse: "'throw' is not an action the robot knows"}

@@ -278,3 +278,8 @@ def test_an_open_vocabulary_target_is_grounded_by_the_detectors_query(scene):
     result = Grounder(lambda: grid, ROOMS).choose(wanted, [*objects, grey, stapler])
     assert result.found and result.object.id == 8
     assert sorted(c.object_id for c in result.candidates) == [8, 9]  # both are staplers, one is red
+    # a class of known words said its own way is the detector's query, not the known class
+    shiny = obj(10, "shiny bottle", on_top((2.2, 2.9), 0.75))
+    wanted = parse_instruction("pick up the shiny bottle", open_vocabulary=True).target
+    result = Grounder(lambda: grid, ROOMS).choose(wanted, [*objects, shiny])
+    assert result.found and [c.object_id for c in result.candidates] == [10]

@@ -121,8 +121,8 @@ def test_the_issues_phrasings():
         ),
         (
             "place the book lying on the floor in the blue box",
-            None,
-        ),  # "lying" is not understood: refused below, not guessed
+            (PICK_ONLY, "book", None, {("on", "floor")}, ("box", "blue"), None),
+        ),
         (
             "go to the kitchen and get the cup",
             (PICK_ONLY, "cup", None, {("in_room", "kitchen")}, ("box", "blue"), None),
@@ -156,11 +156,7 @@ def test_the_issues_phrasings():
     ],
 )
 def test_variants(text, expected):
-    if expected is None:
-        with pytest.raises(TaskParseError, match="'lying'"):
-            parse_instruction(text)
-    else:
-        assert summary(text) == expected
+    assert summary(text) == expected
 
 
 def test_the_prompt_names_the_colour_and_the_canonical_class():
@@ -209,7 +205,7 @@ def test_world_room_names_are_understood_when_given():
         ("   ", "asks for nothing"),
         ("hello", "'hello'"),
         ("Hello robot!", "asks for nothing"),
-        ("dance", "'dance': it has no action"),
+        ("dance", "'dance' is not an action the robot knows"),
         ("put it in the blue box", "'it' in 'put it in the blue box': it refers to no object"),
         ("place in the blue box", "'place' needs an object"),
         ("drop it in the box and come back", "refers to no object"),
@@ -231,7 +227,7 @@ def test_world_room_names_are_understood_when_given():
         ("pick up the red blue bottle", "two colours"),
         ("put the box in the box", "could be the blue box itself"),
         ("put the blue box in the blue box", "name its colour"),
-        ("the cup on the shelf", "names 'the cup' but no action"),
+        ("the cup on the shelf", "names 'the cup' but not what to do"),
         ("find", "'find' needs an object"),
     ],
 )
@@ -308,18 +304,20 @@ def test_deterministic_and_under_a_millisecond_a_sentence():
     assert best < 1e-3
 
 
-def test_any_word_salad_is_a_graph_or_a_task_parse_error():
+@pytest.mark.parametrize("open_vocabulary", [False, True])
+def test_any_word_salad_is_a_graph_or_a_task_parse_error(open_vocabulary):
     words = (
         "pick up grab take get put place drop bring fetch give me it the a red blue box bottle cup can table shelf "
         "kitchen living room floor from on in into onto next to near back here return come find go approach and "
-        "then , . ? ! of water for us over down up this that them two cabinet sofa counter top inside out off by"
+        "then , . ? ! of water for us over down up this that them two cabinet sofa counter top inside out off by "
+        "would you mind id like i where is should be sitting which left my stapler meeting its they look bringing"
     ).split()
     rng = random.Random(0)
     parsed = 0
     for _ in range(3000):
         text = " ".join(rng.choice(words) for _ in range(rng.randint(0, 12)))
         try:
-            graph = parse_instruction(text)
+            graph = parse_instruction(text, open_vocabulary=open_vocabulary)
         except TaskParseError as err:
             assert "did not understand" in str(err) or "must be text" in str(err)
             continue

@@ -292,7 +292,7 @@ def _bench_smolvla(repeats: int) -> list[BenchRow]:
 def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[BenchRow], dict]:
     from anywherevla.config import AnywhereVLAConfig, apply_overrides
     from anywherevla.eval.episode import open_session
-    from anywherevla.sim.world import OBJECT_CLASSES
+    from anywherevla.vocabulary import OBJECT_CLASSES
 
     config = apply_overrides(
         AnywhereVLAConfig(),

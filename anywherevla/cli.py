@@ -89,12 +89,40 @@ def _add_bench(sub) -> None:
 
 
 def _add_eval(sub) -> None:
+    from anywherevla.eval.executors import EXECUTORS
+    from anywherevla.eval.plan import DEFAULT_PLACEMENT
+    from anywherevla.sim.randomizer import PLACEMENTS
+
     ev = sub.add_parser("eval", help="seeded episodes per exploration radius, success by module, time against radius")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per radius (default: 50)")
     ev.add_argument("--radii", default="2.5,5,7.5,10", help="exploration radii R_e in metres (default: 2.5,5,7.5,10)")
     ev.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     _add_policy_arguments(ev)
-    ev.add_argument("--workers", type=int, default=1, help="episodes run in parallel processes (default: 1)")
+    ev.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="episodes in flight at once (default: 1 local process; on Ray, the cluster's CPUs)",
+    )
+    ev.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default=EXECUTORS[0],
+        help="where episodes run: local processes, or tasks on a Ray cluster (default: local)",
+    )
+    ev.add_argument(
+        "--address",
+        default=None,
+        help="the Ray cluster's address, HOST:PORT or ray://HOST:PORT (default: the one started on this machine, "
+        "else a new local one)",
+    )
+    ev.add_argument(
+        "--placement",
+        choices=PLACEMENTS,
+        default=DEFAULT_PLACEMENT,
+        help="where a seed puts the command's target: on a surface within the arm's reach, as in the paper's "
+        f"trials, or on any support surface (default: {DEFAULT_PLACEMENT})",
+    )
     ev.add_argument("--seed", type=int, default=0, help="episode i at every radius uses seed SEED+i (default: 0)")
     ev.add_argument("--out", default="outputs/eval", help="output folder; a folder with episodes.jsonl is resumed")
     ev.add_argument(
@@ -257,6 +285,7 @@ def _cmd_eval(args) -> int:
         INSTRUCTION_VARIANTS,
         SUMMARY_JSON,
         SUMMARY_MD,
+        ExecutorUnavailable,
         parse_radii,
         plan_episodes,
         read_records,
@@ -278,8 +307,10 @@ def _cmd_eval(args) -> int:
         return bad(str(err))
     if args.episodes < 1:
         return bad(f"--episodes must be >= 1, got {args.episodes}")
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         return bad(f"--workers must be >= 1, got {args.workers}")
+    if args.address and args.executor != "ray":
+        return bad(f"--address {args.address}: only --executor ray connects to an address")
     if not args.timeout > 0:
         return bad(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
     config = _settings(args)
@@ -294,7 +325,7 @@ def _cmd_eval(args) -> int:
             return bad(f"the command {text!r} does not parse for {world.name}: {err}")
     if _bad_policy(policy):
         return bad(_bad_policy(policy))
-    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source)
+    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source, args.placement)
     out = Path(args.out)
     planned = {s.key for s in specs}
     other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {policy}
@@ -302,6 +333,13 @@ def _cmd_eval(args) -> int:
         return bad(
             f"{out / EPISODES_FILE} holds these episodes run with --policy {sorted(map(str, other))[0]!r}; "
             "use the same policy to resume or another --out"
+        )
+    # records that name no placement were drawn before targets were placed within reach: anywhere
+    drawn = {r.get("placement", "any") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned}
+    if drawn - {args.placement}:
+        return bad(
+            f"{out / EPISODES_FILE} holds these episodes drawn with --placement {sorted(drawn - {args.placement})[0]}; "
+            "use the same placement to resume or another --out"
         )
     try:
         records = run_evaluation(
@@ -312,7 +350,11 @@ def _cmd_eval(args) -> int:
             show_progress=not args.quiet,
             save_maps=args.maps,
             config=config,
+            executor=args.executor,
+            address=args.address,
         )
+    except ExecutorUnavailable as err:
+        return bad(str(err))
     except KeyboardInterrupt:
         print(f"anywherevla eval: interrupted; the same command resumes from {out / EPISODES_FILE}", file=sys.stderr)
         return 130

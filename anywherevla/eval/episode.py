@@ -62,12 +62,14 @@ def open_session(
     pose_source: str | None = None,
     config: AnywhereVLAConfig | None = None,
     progress: ProgressDisplay | None = None,
+    reachable_target: str | None = None,
 ) -> SimSession:
     """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
 
     ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
     ``mission.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a ``seed``, the objects
-    are placed at random within R_e of the start (the paper's trials); with None, as the world file puts them.
+    are placed at random within R_e of the start (the paper's trials), those of the class ``reachable_target``
+    (the command's target) within the arm's reach; with None, as the world file puts them.
     """
     from anywherevla.navigation.localization import make_pose_source
     from anywherevla.navigation.mapping.mapper import Mapper
@@ -89,7 +91,10 @@ def open_session(
     if not scripted and not Path(policy).exists():
         raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
     cameras = [] if scripted else ["wrist", "base", "third_person"]
-    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
+    placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
+    robot = HermesBotSim(
+        HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)
+    )
     robot.connect()
     sim = robot.simulation
     localization = config.localization
@@ -166,6 +171,7 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
             "confidence": None if report.target is None else round(report.target.confidence, 4),
             "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
             "error_m": None if error is None else round(error, 4),
+            "in_arm_reach": None if truth_index is None else _in_arm_reach(session, truth_index),
         }
     out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
@@ -222,6 +228,15 @@ def _truth_target(sim, graph, report, odometry_to_world):
         best = min(candidates, key=lambda i: float(np.hypot(*(positions[i][:2] - (start.x, start.y)))))
     # where the object was at the start of the command (the world file's), not where the robot carried it
     return best, sim.world.object_position(sim.world.objects[best])
+
+
+def _in_arm_reach(session, truth_index: int) -> bool:
+    """Whether the target, where the episode started it, lay within the arm's envelope (the approach's reach)."""
+    from anywherevla.sim.arm_envelope import ArmEnvelope
+    from anywherevla.sim.world_model import ROBOT_RADIUS_M
+
+    world = session.robot.simulation.world
+    return ArmEnvelope(ROBOT_RADIUS_M, session.config.mission.approach).contains(world, world.objects[truth_index])
 
 
 def _in_box(sim, graph) -> bool:

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from lerobot.robots import RobotConfig
 
 from anywherevla.sim.params import SimulationParams
+from anywherevla.sim.randomizer import PLACEMENTS
 
 SCENES = ("world", "pickplace")
 
@@ -25,6 +26,10 @@ class HermesBotSimConfig(RobotConfig):
     # every `new_episode()` draws the next seeded scene.
     scene: str = "world"
     target_class: str = "bottle"
+    # With a seed and scene "world": "reachable" puts the objects of `target_class` where the arm reaches them
+    # (a surface and a depth from its edge within the arm's envelope, as in the paper's trials), "any" every
+    # object on any support surface.
+    placement: str = "any"
     # Control rate: every `send_action` advances simulated time by 1 / fps (the data set's 15 fps).
     fps: int = 15
     # Include the base velocities `x.vel` (m/s) and `theta.vel` (deg/s) in observations and actions.
@@ -43,6 +48,8 @@ class HermesBotSimConfig(RobotConfig):
             raise ValueError(f"fps must be positive, got {self.fps}")
         if self.scene not in SCENES:
             raise ValueError(f"unknown scene '{self.scene}'; choose one of {', '.join(SCENES)}")
+        if self.placement not in PLACEMENTS:
+            raise ValueError(f"unknown placement '{self.placement}'; choose one of {', '.join(PLACEMENTS)}")
         unknown = set(self.camera_names) - {"wrist", "base", "third_person"}
         if unknown:
             raise ValueError(f"unknown camera {sorted(unknown)}; the simulator has wrist, base, third_person")

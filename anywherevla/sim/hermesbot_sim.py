@@ -135,7 +135,8 @@ class HermesBotSim(Robot):
         else:
             self.pickplace = None
             world_seed = None if c.seed is None else seed
-            world = load_world(c.world, seed=world_seed, radius_m=c.spawn_radius_m)
+            reachable = (c.target_class,) if c.placement == "reachable" else ()
+            world = load_world(c.world, seed=world_seed, radius_m=c.spawn_radius_m, reachable_classes=reachable)
         self.simulation = HermesBotSimulation(world, c.simulation, seed=seed)
         self.clock = SimClock(self.simulation)
 

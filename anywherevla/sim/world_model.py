@@ -8,6 +8,7 @@ read into this model by :mod:`anywherevla.sim.world`.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -163,8 +164,9 @@ class World:
     def area_m2(self) -> float:
         return sum(r.area_m2 for r in self.rooms)
 
-    def randomized(self, seed: int, radius_m: float | None = None) -> World:
+    def randomized(self, seed: int, radius_m: float | None = None, reachable_classes: Collection[str] = ()) -> World:
         """Every object placed on a random support surface within ``radius_m`` of the robot's start
-        (``None``: any support surface), with room for the robot in front of it; the same world and seed
-        give the same result (:func:`anywherevla.sim.randomizer.randomized`)."""
-        return randomized(self, seed, radius_m, ROBOT_RADIUS_M)
+        (``None``: any support surface), with room for the robot in front of it, those of the
+        ``reachable_classes`` within the arm's reach; the same world, seed and classes give the same result
+        (:func:`anywherevla.sim.randomizer.randomized`)."""
+        return randomized(self, seed, radius_m, ROBOT_RADIUS_M, reachable_classes)

@@ -1,5 +1,6 @@
-"""`anywherevla eval`: the plan, the records and resuming, the summary beside the paper, the figure, failed
-episodes (timeout, exception) recorded rather than crashing the run, and one real episode through the CLI."""
+"""`anywherevla eval`: the plan, the records and resuming, the summary beside the paper (a target out of the
+arm's reach a failure class of its own), the figure, failed episodes (timeout, exception) recorded rather than
+crashing the run, and one real episode through the CLI."""
 
 from __future__ import annotations
 
@@ -13,6 +14,7 @@ from anywherevla.eval.episode import MODULE_DEFINITIONS
 from anywherevla.eval.evaluate import (
     INSTRUCTION_VARIANTS,
     MODULES,
+    TARGET_OUT_OF_REACH,
     EpisodeSpec,
     failed_record,
     plan_episodes,
@@ -31,8 +33,9 @@ RUN_FIELDS = (
 )  # fmt: skip
 
 
-def record(radius, seed, time_s, fail_from=None, success=None, failure=None):
-    """A hand-made report whose modules succeed up to (not including) ``fail_from``."""
+def record(radius, seed, time_s, fail_from=None, success=None, failure=None, in_arm_reach=None):
+    """A hand-made report whose modules succeed up to (not including) ``fail_from``; ``in_arm_reach``: what
+    the judge said of the target's placement (None: no target judged)."""
     ok = True
     modules = {}
     for m in MODULES:
@@ -49,7 +52,7 @@ def record(radius, seed, time_s, fail_from=None, success=None, failure=None):
         "time_s": time_s,
         "wall_s": 1.0,
         "phases": [],
-        "target": None,
+        "target": None if in_arm_reach is None else {"class": "bottle", "in_arm_reach": in_arm_reach},
         "modules": modules,
         "collisions": 0,
         "failure": failure if failure is not None else (None if fail_from is None else f"{fail_from} failed"),
@@ -110,6 +113,36 @@ def test_summary_rates_and_times():
     assert list(s["time_by_radius"]) == ["2.5", "5"]
     assert s["failures"]["timeout"] == 1 and s["failures"]["deliver: blocked"] == 1
     json.dumps(s)  # the summary is plain JSON
+
+
+def test_a_target_out_of_reach_is_a_failure_class_of_its_own():
+    reason = "approach: every approach candidate failed: object out of reach 42"
+    records = [
+        record(10.0, 0, 300.0, fail_from="manipulation", failure=reason, in_arm_reach=False),
+        record(10.0, 1, 280.0, fail_from="navigation", failure="approach: no path", in_arm_reach=False),
+        record(10.0, 2, 250.0, fail_from="manipulation", failure=reason, in_arm_reach=True),
+        record(10.0, 3, 200.0, in_arm_reach=True),
+        record(10.0, 4, 320.0, fail_from="exploration", failure="explore: time limit"),  # no target judged
+    ]
+    for r in records:
+        r["placement"] = "any"
+    s = summarize(records)
+    # whatever the mission said, a failed episode whose target lay out of reach counts under its own class
+    assert s["failures"] == {TARGET_OUT_OF_REACH: 2, reason: 1, "explore: time limit": 1}
+    assert s["target_out_of_reach_episodes"] == 2 and s["placements"] == ["any"]
+    assert s["overall_sr"] == pytest.approx(0.2)
+    md = summary_markdown(s)
+    assert f"| {TARGET_OUT_OF_REACH} | 2 |" in md and "Target placement: any." in md
+    # with every target placed within reach the class does not appear
+    reachable = summarize([r for r in records if r["target"] is None or r["target"]["in_arm_reach"]])
+    assert TARGET_OUT_OF_REACH not in reachable["failures"] and reachable["target_out_of_reach_episodes"] == 0
+
+
+def test_plan_carries_the_placement():
+    assert {s.placement for s in plan_episodes("lab", [5.0], 2)} == {"reachable"}
+    specs = plan_episodes("lab", [5.0], 2, placement="any")
+    assert {s.placement for s in specs} == {"any"}
+    assert failed_record(specs[0], "timeout", 1.0)["placement"] == "any"
 
 
 def test_markdown_sits_beside_the_paper():
@@ -181,6 +214,7 @@ def test_timeout_and_exception_are_failed_records(tmp_path):
         (["--workers", "0"], "--workers must be >= 1"),
         (["--world", "castle"], "bad world"),
         (["--policy", "no/such/checkpoint"], "neither 'scripted' nor a checkpoint"),
+        (["--address", "127.0.0.1:6379"], "only --executor ray connects to an address"),
     ],
 )
 def test_bad_arguments_are_exit_2(tmp_path, capsys, args, message):
@@ -189,10 +223,24 @@ def test_bad_arguments_are_exit_2(tmp_path, capsys, args, message):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize("args", [["--placement", "shelf"], ["--executor", "slurm"]])
+def test_unknown_choices_are_exit_2(tmp_path, capsys, args):
+    with pytest.raises(SystemExit) as exit_:
+        main(["eval", "--out", str(tmp_path / "out"), "--quiet", *args])
+    assert exit_.value.code == 2 and f"invalid choice: '{args[1]}'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_resume_refuses_another_policy(tmp_path, capsys):
     (tmp_path / "episodes.jsonl").write_text(json.dumps({**record(5.0, 0, 50.0), "policy": "ckpt/other"}) + "\n")
     assert main(["eval", "--episodes", "1", "--radii", "5", "--out", str(tmp_path), "--quiet"]) == 2
     assert "ckpt/other" in capsys.readouterr().err
+
+
+def test_resume_refuses_another_placement(tmp_path, capsys):
+    (tmp_path / "episodes.jsonl").write_text(json.dumps({**record(5.0, 0, 50.0), "placement": "any"}) + "\n")
+    assert main(["eval", "--episodes", "1", "--radii", "5", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "--placement any" in capsys.readouterr().err
 
 
 def test_one_real_episode_through_the_cli(tmp_path, capsys):
@@ -206,6 +254,7 @@ def test_one_real_episode_through_the_cli(tmp_path, capsys):
     assert set(RUN_FIELDS) <= set(rec)
     assert (rec["world"], rec["seed"], rec["radius_m"]) == ("apartment", 0, 2.5)
     assert rec["instruction"] == INSTRUCTION_VARIANTS[0]
+    assert rec["placement"] == "reachable" and rec["target"]["in_arm_reach"] is True  # the default placement
     assert rec["failure"] is None or not rec["failure"].startswith(("exception", "timeout", "worker")), rec["failure"]
     assert rec["time_s"] > 0 and rec["phases"] and set(MODULES) <= set(rec["modules"])
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -82,6 +82,17 @@ def command_settings(
     """A command's settings: the file's (or the defaults) with the command line's R_e, policy and pose source
     laid over them, where given; a bad key or value raises :class:`ConfigError` before anything starts."""
     config = load_config(config_path) if config_path else AnywhereVLAConfig()
+    return with_overrides(config, radius_m, policy, pose_source)
+
+
+def with_overrides(
+    config: AnywhereVLAConfig,
+    radius_m: float | None = None,
+    policy: str | None = None,
+    pose_source: str | None = None,
+) -> AnywhereVLAConfig:
+    """A copy of ``config`` with R_e (``mission.explorer.frontier.exploration_radius_m``), the policy path and
+    the pose source replaced where given."""
     overrides: dict = {}
     if radius_m is not None:
         overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": radius_m}}}

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from anywherevla.config import AnywhereVLAConfig, apply_overrides
+from anywherevla.config import AnywhereVLAConfig, with_overrides
 from anywherevla.mission.mission import Mission
 from anywherevla.mission.progress import ProgressDisplay
 from anywherevla.mission.report import mission_record
@@ -63,30 +63,27 @@ def open_session(
     pose_source: str | None = None,
     config: AnywhereVLAConfig | None = None,
     progress: ProgressDisplay | None = None,
+    reachable_target: str | None = None,
 ) -> SimSession:
     """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
 
     ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
     ``mission.explorer.frontier.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a
-    ``seed``, the objects are placed at random within R_e of the start (the paper's trials); with None, as the
-    world file puts them.
+    ``seed``, the objects are placed at random within R_e of the start (the paper's trials), those of the class
+    ``reachable_target`` (the command's target) within the arm's reach; with None, as the world file puts them.
     """
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
 
-    overrides: dict = {}
-    if radius_m is not None:
-        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": radius_m}}}
-    if policy is not None:
-        overrides["policy"] = {"path": policy}
-    if pose_source is not None:
-        overrides["localization"] = {"source": pose_source}
-    config = apply_overrides(config if config is not None else AnywhereVLAConfig(), overrides)
+    config = with_overrides(config if config is not None else AnywhereVLAConfig(), radius_m, policy, pose_source)
     radius_m = config.mission.explorer.frontier.exploration_radius_m
     check_policy(config.policy.path)
     cameras = [] if config.policy.path == "scripted" else ["wrist", "base", "third_person"]
-    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
+    placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
+    robot = HermesBotSim(
+        HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)
+    )
     robot.connect()
     sim = robot.simulation
     start = start_pose_in_world(sim)
@@ -131,6 +128,7 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
             "confidence": None if report.target is None else round(report.target.confidence, 4),
             "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
             "error_m": None if error is None else round(error, 4),
+            "in_arm_reach": None if truth_index is None else _in_arm_reach(session, truth_index),
         }
     out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
@@ -181,6 +179,15 @@ def _truth_target(sim, graph, report, odometry_to_world):
         best = min(candidates, key=lambda i: float(np.hypot(*(positions[i][:2] - (start.x, start.y)))))
     # where the object was at the start of the command (the world file's), not where the robot carried it
     return best, sim.world.object_position(sim.world.objects[best])
+
+
+def _in_arm_reach(session, truth_index: int) -> bool:
+    """Whether the target, where the episode started it, lay within the arm's envelope (the approach's reach)."""
+    from anywherevla.sim.arm_envelope import ArmEnvelope
+    from anywherevla.sim.world_model import ROBOT_RADIUS_M
+
+    world = session.robot.simulation.world
+    return ArmEnvelope(ROBOT_RADIUS_M, session.config.mission.approach).contains(world, world.objects[truth_index])
 
 
 def _in_box(sim, graph) -> bool:

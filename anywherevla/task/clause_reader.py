@@ -31,8 +31,10 @@ from anywherevla.task.lexicon import (
     BE_WORDS,
     BOUNDARY_STARTS,
     BRING,
+    CAUSATIVES,
     CONTRACTED_S,
     CONTRACTIONS,
+    DESCRIBING_PARTICIPLES,
     DESCRIPTIONS,
     DETERMINERS,
     FILLERS,
@@ -47,7 +49,11 @@ from anywherevla.task.lexicon import (
     LOCATED,
     MOTION_PREFIXES,
     NEGATIONS,
+    NOT_BEFORE_ACTION,
+    NOUN_PARTICIPLES,
     ON,
+    ONTO,
+    PARTICIPLES,
     PERSONS,
     PICK,
     PLACE,
@@ -176,7 +182,7 @@ class ClauseReader:
 
     # ----- step 3: one clause ---------------------------------------------------------------------------------
     def clause(self, words: list[str]) -> Clause:
-        words = _without_descriptions(words)
+        words = _without_descriptions(self._verb_after_object(words))
         text = " ".join(words)
         words, verb_words, verb = _verb(words)
         if verb is None:
@@ -210,6 +216,38 @@ class ClauseReader:
         if verb == RETURN and clause.destination is None:
             clause.destination = Destination("user", text=clause.verb_text)
         return clause
+
+    def _verb_after_object(self, words: list[str]) -> list[str]:
+        """ "have the cup brought to me", "get the bowl moved to the kitchen", "I'd like the can put in your box"
+        (a wish reads as "bring me ..."): the verb after the object is the action; returns the words in the
+        grammar's order ("bring the cup to me"), or ``words`` when no such verb follows the object."""
+        if tuple(words[:2]) == WISH_VERB:
+            lead = 2
+        elif len(words) > 1 and words[0] in CAUSATIVES and words[1] not in PERSONS and words[1] not in USER_WORDS:
+            lead = 1
+        else:
+            return words
+        for k in range(lead + 1, len(words)):
+            said, verb = _longest(words, k, PARTICIPLES)
+            before = words[k - 1]
+            if verb is None or before in PERSONS or before in NOT_BEFORE_ACTION or before in DETERMINERS:
+                continue
+            rest = words[k + len(said) :]
+            if len(said) == 1 and said[0] in DESCRIBING_PARTICIPLES and not self._names_a_container(rest):
+                continue  # "I'd like the cup left on the table": where the cup is
+            return [*verb, *words[lead:k], *rest]
+        return words
+
+    def _names_a_container(self, words: list[str]) -> bool:
+        """Whether ``words`` start with "in/into/on/onto" and an object's noun phrase ("in your box")."""
+        prep_words, prep = _longest(words, 0, PREPOSITIONS)
+        if prep not in (IN, INTO, ON, ONTO):
+            return False
+        try:
+            np = self.noun_phrase(words, len(prep_words))[0]
+        except TaskParseError:
+            return False
+        return np is not None and np.kind == "object"
 
     def _why_no_action(self, words: list[str]) -> str:
         try:
@@ -336,6 +374,13 @@ class ClauseReader:
         if word == "for" and clause.verb == FIND:
             return self._searched_for(words, i, clause)
         prep_words, prep = _longest(words, i, PREPOSITIONS)
+        if prep is None and words[i - 1] not in PERSONS and _longest(words, i, PARTICIPLES)[1] is not None:
+            raise TaskParseError(
+                f"did not understand {word!r} in {clause.text!r}: a verb after the object is understood after "
+                "a wish or 'have' ('I'd like the cup put in your box', 'have the cup brought to me'); "
+                f"otherwise say the verb first ('put the {target_word(clause)} in the box')",
+                self.text,
+            )
         if prep is None:
             raise TaskParseError(
                 f"did not understand {word!r} in {clause.text!r}"
@@ -409,6 +454,8 @@ class ClauseReader:
         """The noun phrase starting at ``words[i]`` (None if there is none) and the index after it."""
         end = i
         while end < len(words) and (words[end] not in BOUNDARY_STARTS or is_of_phrase(words, end)):
+            if end > i and _ends_noun_phrase(words, end):
+                break
             end += 1
         raw = words[i:end]
         if not raw:
@@ -573,6 +620,15 @@ def _without_descriptions(words: list[str]) -> list[str]:
     return out
 
 
+def _ends_noun_phrase(words: list[str], k: int) -> bool:
+    """Whether ``words[k]``, inside a noun phrase, is a verb's participle that ends it: "the can put in the box",
+    never an open-vocabulary class "can put"; a noun that is also a participle stays ("the tea set")."""
+    word = words[k]
+    if word in NOUN_PARTICIPLES or words[k - 1] in DETERMINERS:
+        return False
+    return _longest(words, k, PARTICIPLES)[1] is not None
+
+
 def _names_a_thing(word: str) -> bool:
     """Whether a word before a noun is itself a noun of the vocabulary, making a compound ("the fruit bowl",
     "the soda can", "the book box"): still the head's class."""
@@ -584,7 +640,7 @@ def _is_subject(words: list[str]) -> bool:
     return (len(words) == 1 and words[0] in STATEMENT_SUBJECTS) or words[0] in DETERMINERS
 
 
-def _longest(words: list[str], i: int, table: Mapping[tuple[str, ...], str]) -> tuple[tuple[str, ...], str | None]:
+def _longest[T](words: list[str], i: int, table: Mapping[tuple[str, ...], T]) -> tuple[tuple[str, ...], T | None]:
     for n in (5, 4, 3, 2, 1):
         key = tuple(words[i : i + n])
         if len(key) == n and key in table:

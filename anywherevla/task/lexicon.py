@@ -308,3 +308,49 @@ def _ing_form(verb: str) -> str:
 # -ing form -> verb, for the first word of every verb: "would you mind bringing ..." reads "bring"
 _QUESTION_WORDS = frozenset({"where", "wheres", "is", "are", "have", "did", "do", "any", "im", "i", "were"})
 GERUNDS: dict[str, str] = {_ing_form(key[0]): key[0] for key in VERBS if key[0] not in _QUESTION_WORDS}
+
+
+_IRREGULAR_PARTICIPLES = {
+    "take": "taken",
+    "get": "gotten",
+    "bring": "brought",
+    "put": "put",
+    "set": "set",
+    "give": "given",
+    "leave": "left",
+    "find": "found",
+    "hand": "handed",
+}
+
+
+def _participle(verb: str) -> str:
+    """A verb's past participle: the irregular ones, else by the spelling rules (grab -> grabbed, move -> moved,
+    carry -> carried)."""
+    if verb in _IRREGULAR_PARTICIPLES:
+        return _IRREGULAR_PARTICIPLES[verb]
+    if verb.endswith("e"):
+        return verb + "d"
+    if re.search("[^aeiou]y$", verb):
+        return verb[:-1] + "ied"
+    if len(re.findall("[aeiou]+", verb)) == 1 and re.search("[^aeiou][aeiou][^aeiouwxy]$", verb):
+        return verb + verb[-1] + "ed"
+    return verb + "ed"
+
+
+# Past participle (with its particle) -> the verb, for the actions on an object: "I'd like the can put in your
+# box", "have the cup brought to me", "get the bowl picked up"
+PARTICIPLES: dict[tuple[str, ...], tuple[str, ...]] = {
+    (_participle(key[0]), *key[1:]): key
+    for key, action in VERBS.items()
+    if action in (PICK, PLACE, BRING) and len(key) <= 2
+} | {("got",): ("get",), ("found",): ("find",)}
+# Causative openings after which the object comes before the verb: "have the cup brought to me"; a wish ("I'd
+# like the can put in your box") reads as WISH_VERB first
+CAUSATIVES = frozenset({"have", "get"})
+# Participles that also describe where an object is ("the cup placed on the table"): the action only when a
+# container follows ("I'd like the cup placed in your box")
+DESCRIBING_PARTICIPLES = frozenset({"placed", "stored", "left", "put", "set"})
+# Words before a participle that make it a description, not the action: "the book I put", "the cup that was left"
+NOT_BEFORE_ACTION = frozenset({"that", "which", "was", "were", "is", "are", "been", "be", "who"})
+# Participles that are also nouns, kept inside an open-vocabulary noun phrase ("the tea set")
+NOUN_PARTICIPLES = frozenset({"set"})

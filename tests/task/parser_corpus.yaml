@@ -256,6 +256,25 @@
 - {say: "Find my book, please. You'll probably find it on the sofa.", nodes: find, class: book, rel: [on sofa]}
 - {say: "Pick up the can that's lying on the floor in the hall.", nodes: pick, class: can, rel: [on floor, in hall]}
 
+# ----- the object before its verb: a wish or "have" / "get", then the verb's past participle
+- {say: "I'd like the can from the counter put in your box, please, and then come back to me", world: lab, nodes: bring, class: can, rel: [on counter], to: user}
+- {say: "I'd like the can from the counter put in your box, please, and then come back to me", open: true, nodes: bring, class: can, rel: [on counter], to: user}
+- {say: "I want the red cup put in my box.", nodes: pick, class: cup, color: red}
+- {say: "I need the bottle from the shelf placed in the box, please.", nodes: pick, class: bottle, rel: [on shelf]}
+- {say: "Could you have the book brought to me?", nodes: bring, class: book, to: user}
+- {say: "Have the apple on the table fetched for me, please.", nodes: bring, class: apple, rel: [on table], to: user}
+- {say: "Can you get the bowl moved to the kitchen?", nodes: bring, class: bowl, to: kitchen}
+- {say: "I'd like the bottle taken to the bedroom.", nodes: bring, class: bottle, to: bedroom}
+- {say: "I want the cup picked up from the floor and then come back to me.", nodes: bring, class: cup, rel: [on floor], to: user}
+- {say: "I would like my book stored in your box, and then come back.", nodes: bring, class: book, to: user}
+- {say: "I'd like the stapler from the desk dropped in your box, please.", open: true, nodes: pick, class: stapler, rel: [on desk]}
+- {say: "Could I have the mug carried to the living room?", nodes: bring, class: cup, to: living_room}
+- {say: "I need the can from the meeting table delivered to me.", world: lab, nodes: bring, class: can, rel: [on table=meeting_table], to: user}
+- {say: "I want the red can left in the box and then come back to me.", nodes: bring, class: can, color: red, to: user}
+- {say: "Please have the green apple packed in your box.", nodes: pick, class: apple, color: green}
+- {say: "I'd like the cup left on the table.", nodes: bring, class: cup, rel: [on table], to: user}
+- {say: "Pick up the can put in the box.", refuse: "a verb after the object"}
+
 # ----- open vocabulary (the robot's detector looks for any noun)
 - {say: "pick up the stapler", open: true, nodes: pick, class: stapler}
 - {say: "bring me the red stapler", open: true, nodes: bring, class: stapler, color: red, to: user}

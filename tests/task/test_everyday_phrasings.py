@@ -119,3 +119,44 @@ def test_a_closed_detector_refuses_what_its_world_does_not_hold():
 def test_open_vocabulary_refusals_stay_refusals(text):
     with pytest.raises(TaskParseError):
         parse_instruction(text, open_vocabulary=True)
+
+
+def test_a_wish_with_the_verb_after_the_object():
+    text = "I'd like the can from the counter put in your box, please, and then come back to me"
+    lab_classes = read_world_names("lab").object_classes
+    for open_vocabulary in (False, True):  # the built-in classes, and the simulated world's detector (`--world lab`)
+        g = parse_instruction(text, open_vocabulary=open_vocabulary, **LAB_NAMES)
+        require_object_classes(g, lab_classes)
+        assert g.node_types == ["find", "approach", "manipulate", "navigate"]
+        assert g.target.class_name == "can" and g.target.color is None
+        assert relations(g) == {("on", "counter", ())}
+        assert g.place.description == "blue box" and g.place.on_robot and g.place.text == "in your box"
+        assert g.final_location.kind == "user"
+        assert g.vla_prompt == "Pick up the can and place it in the blue box"
+    # "have ... brought": the participle is the action, and its destination holds
+    g = parse_instruction("have the cup brought to the kitchen")
+    assert (g.target.class_name, g.final_location.name) == ("cup", "kitchen")
+    # a participle that describes where the object is stays a description
+    g = parse_instruction("I'd like the cup left on the table")
+    assert relations(g) == {("on", "table", ())} and g.final_location.kind == "user"
+
+
+def test_a_verb_never_joins_an_open_vocabulary_noun_phrase():
+    with pytest.raises(TaskParseError, match="'put' in 'pick up the stapler put in the box': a verb after the object"):
+        parse_instruction("pick up the stapler put in the box", open_vocabulary=True)
+    assert parse_instruction("pick up the tea set", open_vocabulary=True).target.class_name == "tea set"
+
+
+def test_the_issue_sentences_give_their_graphs():
+    apartment = read_world_names("apartment")
+    g = parse_instruction(
+        "hey robot, could you fetch me that white cup sitting on the coffee table?",
+        room_names=apartment.rooms,
+        furniture_names=apartment.furniture,
+    )
+    assert (g.target.class_name, g.target.color, g.final_location.kind) == ("cup", "white", "user")
+    assert relations(g) == {("on", "table", ("coffee_table",))}
+    g = parse_instruction("Take the can from the meeting table, put it in your box and come back to me.", **LAB_NAMES)
+    assert g.node_types == ["find", "approach", "manipulate", "navigate"]
+    assert relations(g) == {("on", "table", ("meeting_table",))}
+    assert g.place.on_robot and g.final_location.kind == "user"

@@ -140,8 +140,8 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
         if args.max_speed is not None:
             cap_speed(config, settings.mission, args.max_speed)
         if not args.check:
-            if args.instruction is not None:
-                parse_command(args.instruction)  # a command that cannot be understood is refused before connecting
+            if args.instruction is not None:  # a command that cannot be understood is refused before connecting
+                parse_command(args.instruction, args.detector)
             _pose_source(settings.localization.source)
             _check_policy(settings.policy.path)
         robot = _make_robot(config)
@@ -241,13 +241,25 @@ def cap_speed(robot_config, mission_config: MissionConfig, max_speed_mps: float)
     nav.timed_keep_out.turn_speed_radps = min(nav.timed_keep_out.turn_speed_radps, turn)
 
 
-def parse_command(text: str):
-    from anywherevla.task import TaskParseError, parse_instruction
+def parse_command(text: str, detector: str = "owlv2"):
+    """The task graph of a command for the robot whose detector is ``detector`` (a name of
+    :func:`~anywherevla.perception.detectors.available_detectors`): an open-vocabulary detector takes the target
+    class from the sentence ("pick up the stapler"); a closed one refuses the classes it cannot find, naming
+    those it can ("the twin detector has no stapler; it has: bottle, ...")."""
+    from anywherevla.perception.detectors import detector_vocabulary
+    from anywherevla.task import TaskParseError, parse_instruction, require_object_classes
 
     try:
-        return parse_instruction(text)
+        vocabulary = detector_vocabulary(detector)
+    except ValueError as err:
+        raise BadInput(f"--detector: {err}") from err
+    try:
+        graph = parse_instruction(text, object_classes=vocabulary, open_vocabulary=True)
+        if vocabulary is not None:
+            require_object_classes(graph, vocabulary, owner=f"the {detector} detector")
     except TaskParseError as err:
         raise BadInput(str(err)) from err
+    return graph
 
 
 def _pose_source(name: str) -> str:
@@ -678,7 +690,7 @@ class KeyReader:
 def _commands(args) -> Iterator[tuple[str, object]]:
     """(out folder name, task graph): the one instruction, or those typed one after another."""
     if args.instruction is not None:
-        yield "", parse_command(args.instruction)
+        yield "", parse_command(args.instruction, args.detector)
         return
     count = 0
     while True:
@@ -687,7 +699,7 @@ def _commands(args) -> Iterator[tuple[str, object]]:
         if not line.strip():
             return
         try:
-            graph = parse_command(line.strip())
+            graph = parse_command(line.strip(), args.detector)
         except BadInput as err:
             print(f"anywherevla: {err}", file=sys.stderr)
             continue

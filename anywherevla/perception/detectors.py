@@ -4,7 +4,8 @@
 open-vocabulary detector (``model_id_or_path=`` a hub id or a local folder), ``make_detector("grounding_dino")``
 Grounding DINO through the same class. Implementations are imported only when built, so asking for the
 simulated detector never imports transformers, and perception code never imports the simulator.
-Other detectors can be added with :func:`register_detector`.
+Other detectors can be added with :func:`register_detector`. :func:`detector_vocabulary` says which object classes a
+detector finds without building it, so a command is checked against it before anything is loaded.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from anywherevla.perception.detection import Detector
+from anywherevla.vocabulary import known_object_classes
 
 DetectorFactory = Callable[..., Detector]
 
@@ -33,6 +35,9 @@ _BUILTIN: dict[str, tuple[str, dict[str, Any]]] = {
     ),
 }
 _REGISTERED: dict[str, DetectorFactory] = {}
+# What each built-in detector finds, as its class's ``vocabulary`` says (read here without importing it): the
+# open-vocabulary models any noun phrase (None), the simulated detectors the vocabulary's built-in classes
+_OPEN_VOCABULARY = frozenset({"owlv2", "grounding_dino"})
 
 
 def register_detector(name: str, factory: DetectorFactory, *, overwrite: bool = False) -> None:
@@ -53,6 +58,19 @@ def available_detectors() -> list[str]:
 def default_model(name: str) -> str | None:
     """The model a built-in detector loads when none is given (a hub id); None for a detector without one."""
     return _BUILTIN[name][1].get("model_id_or_path") if name in _BUILTIN else None
+
+
+def detector_vocabulary(name: str) -> list[str] | None:
+    """The object classes detector ``name`` can find; None when it finds any noun phrase (an open vocabulary:
+    OWLv2, Grounding DINO). A registered factory says so by a ``vocabulary`` attribute (absent: the built-in
+    classes)."""
+    if name in _REGISTERED:
+        vocabulary = getattr(_REGISTERED[name], "vocabulary", known_object_classes())
+    elif name in _BUILTIN:
+        vocabulary = None if name in _OPEN_VOCABULARY else known_object_classes()
+    else:
+        raise ValueError(f"unknown detector '{name}'; available: {', '.join(available_detectors())}")
+    return None if vocabulary is None else list(vocabulary)
 
 
 def make_detector(name: str, /, **kwargs: Any) -> Detector:
@@ -107,6 +125,7 @@ __all__ = [
     "check_class_names",
     "check_rgb_image",
     "default_model",
+    "detector_vocabulary",
     "make_detector",
     "register_detector",
 ]

@@ -57,6 +57,9 @@ class OpenVocabularyDetector:
     local_files_only: never touch the network (None: follow HF_HUB_OFFLINE).
     """
 
+    # The classes it can find: any noun phrase, the text query being the phrase itself
+    vocabulary: tuple[str, ...] | None = None
+
     def __init__(
         self,
         model_id_or_path: str | Path = DEFAULT_OWLV2_MODEL,

@@ -15,9 +15,13 @@ import numpy as np
 from anywherevla.perception.detection import Detection
 from anywherevla.perception.detectors import check_class_names, check_rgb_image
 from anywherevla.robots.hermesbot.zmq_camera import DETECT, DETECTIONS, Requester, frame_source
+from anywherevla.vocabulary import known_object_classes
 
 
 class TwinDetector:
+    # The classes it can find: the simulated detector's, those of the vocabulary's built-in objects
+    vocabulary: tuple[str, ...] | None = known_object_classes()
+
     def __init__(self, timeout_ms: float = 2000.0):
         self.timeout_ms = timeout_ms
         self._links: dict[str, Requester] = {}

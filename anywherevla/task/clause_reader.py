@@ -8,7 +8,10 @@
    with the verb one of pick (pick up, grab, take, get, ...), place (put, drop, place, ...), bring (bring,
    fetch, give, ...), return (come back, return, ...), find (find, look for, where is, have you seen, ...) or
    go (go to, approach, ...), in its -ing form too ("would you mind bringing"); "go"/"come" before a verb
-   ("go find", "come get") only says the robot moves. A clause without a verb may be a statement of where the
+   ("go find", "come get") only says the robot moves. After a wish or "have"/"get", the object may come before
+   the verb's past participle ("I'd like the can put in your box", "have the cup brought to me"), read as
+   "put the can in your box"; a participle that only describes ("the cup left on the table") stays a
+   description unless a container follows it. A clause without a verb may be a statement of where the
    object is: ``SUBJECT BE [PREPOSITIONAL PHRASE]*`` ("it should be on the desk") or ``PERSON LEFT OBJECT
    [PREPOSITIONAL PHRASE]*`` ("I left my book in the kitchen");
 4. an object is a noun phrase: determiner, colour, ignorable size/material words, a room word ("kitchen

@@ -69,7 +69,12 @@ def _add_run(sub) -> None:
     run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
     run.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
     run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
-    run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
+    run.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="randomise object placement (and sensor noise) with this seed (default: the world file's placement)",
+    )
     run.add_argument(
         "--radius",
         type=_positive_float,
@@ -221,7 +226,8 @@ def _cmd_run(args) -> int:
     if bad:
         print(f"anywherevla: {bad}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    progress = ProgressDisplay(f"{world.name} seed {args.seed}", enabled=not args.quiet)
+    placement = "as in the file" if args.seed is None else f"seed {args.seed}"
+    progress = ProgressDisplay(f"{world.name} {placement}", enabled=not args.quiet)
     with progress:
         session = open_session(args.world, args.seed, config=config, progress=progress)
         try:

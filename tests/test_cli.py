@@ -53,3 +53,26 @@ def test_a_closed_pipe_ends_quietly(argv):
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err.decode()
     assert b"Traceback" not in err and b"BrokenPipeError" not in err, err.decode()
+
+
+class _Opened(Exception):
+    """Raised by the stand-in session opener once it has seen its arguments."""
+
+
+@pytest.mark.parametrize(("extra", "seed"), [([], None), (["--seed", "7"], 7)])
+def test_run_keeps_the_files_placement_unless_a_seed_is_given(monkeypatch, tmp_path, extra, seed):
+    from anywherevla.eval import episode
+    from anywherevla.sim.world import load_world
+
+    seen = {}
+
+    def open_session(world, seed, **_kwargs):
+        seen.update(world=world, seed=seed)
+        raise _Opened
+
+    monkeypatch.setattr(episode, "open_session", open_session)
+    with pytest.raises(_Opened):
+        main(["run", "find the bottle", "--world", "apartment", "--out", str(tmp_path), "--quiet", *extra])
+    assert seen == {"world": "apartment", "seed": seed}
+    as_filed = load_world("apartment").objects
+    assert (load_world("apartment", seed=seen["seed"]).objects == as_filed) == (seed is None)

@@ -1,9 +1,11 @@
 """Approach: a base pose at the edge of the object's support surface, with the object in the arm's reach.
 
 From the object estimate and the traversability grid:
-1. isolate the support surface: the occupied cells connected to the object's cell, near the object;
+1. isolate the support surface: the occupied cells connected to the object's cell, near the object, and no
+   taller than it (the grid's obstacle heights set a table top apart from the wall it stands against);
 2. recover its boundary: the surface cells next to known free space;
-3. PCA of the boundary points nearest the object gives the edge direction and its outward normal;
+3. PCA of the boundary points nearest the object gives the edge direction and its outward normal; only
+   free edges are tried (a side against a wall or a cupboard has no boundary);
 4. stand off the edge by the robot's radius plus a clearance, heading perpendicular to the edge,
    shifted sideways so the arm's base lines up with the object;
 5. slide along the edge (+-0.40 m in 0.05 m steps) and vary the yaw (0, +-5 deg); each candidate must
@@ -38,6 +40,9 @@ class ApproachConfig:
     object_to_surface_max_m: float = 0.30
     # Occupied cells this close to the object's centre are the object itself
     object_radius_m: float = 0.06
+    # Occupied cells whose obstacles rise this far above the object's centre are not its support (a wall,
+    # a cupboard beside the table); the surface under the object lies below its centre
+    support_max_above_object_m: float = 0.15
     # Boundary points within this distance of a side of the surface's rectangle define that edge (PCA)
     edge_inlier_m: float = 0.10
     # Gap between the footprint (FootprintConfig.radius_m) and the surface's edge
@@ -69,6 +74,8 @@ class ApproachResult:
     reach_m: float | None = None  # horizontal distance from the arm's base to the object
     candidates_checked: int = 0
     failures: dict = field(default_factory=dict)
+    # On a failure at the object's height: the object centres the side grasp reaches (lowest, highest)
+    reachable_heights_m: tuple[float, float] | None = None
 
 
 _DEFAULT_REACH: ReachModel | None = None
@@ -100,6 +107,40 @@ def reach_window(height_m: float, config: ApproachConfig, reach_model: ReachMode
     return lo + config.reach_margin_m, hi - config.reach_margin_m
 
 
+def reachable_heights(
+    config: ApproachConfig, reach_model: ReachModel, search_m: tuple[float, float] = (0.0, 1.6)
+) -> tuple[float, float] | None:
+    """The lowest and highest object centre (metres above the floor) that :func:`reach_window` can grasp,
+    looking for grasp heights within ``search_m``.
+
+    The side grasp is solvable on one band of grasp heights: a coarse probe finds one height in it, and a
+    bisection on each side finds its ends to the reach model's height step. An object centre is in reach
+    when a grasp height ``grasp_height_below_centroid_m`` under it to ``grasp_height_above_centroid_m``
+    over it is; so an object outside the band returned is one that :func:`reach_window` refuses.
+    """
+    step = reach_model.height_step_m
+
+    def graspable(k: int) -> bool:
+        window = reach_model.horizontal_range(k * step)
+        return window is not None and window[1] - window[0] >= 2 * config.reach_margin_m
+
+    first, last = math.ceil(search_m[0] / step), math.floor(search_m[1] / step)
+    middle = (first + last) // 2
+    probes = sorted(range(first, last + 1, max(1, round(0.1 / step))), key=lambda k: abs(k - middle))
+    seed = next((k for k in probes if graspable(k)), None)
+    if seed is None:
+        return None
+
+    def band_end(inside: int, outside: int) -> int:
+        while abs(outside - inside) > 1:
+            probe = (inside + outside) // 2
+            inside, outside = (probe, outside) if graspable(probe) else (inside, probe)
+        return inside
+
+    lowest, highest = band_end(seed, first - 1) * step, band_end(seed, last + 1) * step
+    return lowest - config.grasp_height_above_centroid_m, highest + config.grasp_height_below_centroid_m
+
+
 def approach_pose(
     object_xyz,
     grid: GridSnapshot,
@@ -114,11 +155,15 @@ def approach_pose(
     radius_m = (footprint or FootprintConfig()).radius_m
     obj3 = np.asarray(object_xyz, dtype=np.float64)
     obj = obj3[:2]
-    window = reach_window(float(obj3[2]), config, reach_model or default_reach_model())
+    reach_model = reach_model or default_reach_model()
+    window = reach_window(float(obj3[2]), config, reach_model)
     if window is None:
-        return ApproachResult(False, f"no grasp is possible at the object's height ({obj3[2]:.2f} m)")
+        heights = reachable_heights(config, reach_model)
+        reach = "none" if heights is None else f"object centres {heights[0]:.2f}-{heights[1]:.2f} m high"
+        reason = f"no grasp is possible at the object's height ({obj3[2]:.2f} m; the side grasp reaches {reach})"
+        return ApproachResult(False, reason, reachable_heights_m=heights)
     reach_min, reach_max = window
-    surface = support_surface(obj, grid, config)
+    surface = support_surface(obj, grid, config, object_height_m=float(obj3[2]))
     if surface is None:
         return ApproachResult(False, "no support surface under the object in the grid")
     boundary = surface_boundary(surface, grid)
@@ -159,13 +204,19 @@ def approach_pose(
     return ApproachResult(False, reason, candidates_checked=checked, failures=failures)
 
 
-def support_surface(obj_xy: np.ndarray, grid: GridSnapshot, config: ApproachConfig) -> np.ndarray | None:
+def support_surface(
+    obj_xy: np.ndarray, grid: GridSnapshot, config: ApproachConfig, object_height_m: float | None = None
+) -> np.ndarray | None:
     """Mask of the occupied blob that holds the object, limited to the search radius around it.
 
     The object is an obstacle in the grid too: its own cells are left out, and of the blobs that come
-    within ``object_to_surface_max_m`` of it the largest is the support.
+    within ``object_to_surface_max_m`` of it the largest is the support. Given the object's height (of its
+    centre) and a grid with obstacle heights, cells taller than the object by more than
+    ``support_max_above_object_m`` are left out too: furniture against a wall is not one blob with it.
     """
     occupied = grid.occupancy == OCCUPIED
+    if object_height_m is not None and grid.obstacle_top_m is not None:
+        occupied &= ~(grid.obstacle_top_m > object_height_m + config.support_max_above_object_m)
     if not occupied.any():
         return None
     rows, cols = np.indices(occupied.shape)
@@ -192,10 +243,11 @@ def surface_boundary(surface: np.ndarray, grid: GridSnapshot) -> np.ndarray:
 
 
 def candidate_edges(obj_xy: np.ndarray, surface_xy: np.ndarray, boundary: np.ndarray, config: ApproachConfig):
-    """(edge point, outward normal) pairs, the edge nearest the object first.
+    """(edge point, outward normal) pairs of the free edges, the edge nearest the object first.
 
     Support surfaces are rectangles: the minimum-area rectangle of the surface's cells gives the four
-    sides; each side's normal is then refined by PCA of the boundary points along it.
+    sides; each side's normal is then refined by PCA of the boundary points along it. A side with no
+    boundary point (no surface cell next to free space: against a wall) is no edge to stand at.
     """
     angles = np.radians(np.arange(0.0, 90.0, 1.0))
     c, s = np.cos(angles), np.sin(angles)
@@ -216,6 +268,8 @@ def candidate_edges(obj_xy: np.ndarray, surface_xy: np.ndarray, boundary: np.nda
     for _, normal, bound, axis in sides[: config.max_edges]:
         along_side = np.abs(boundary @ axes[axis] - bound) <= band
         points = boundary[along_side]
+        if not len(points):
+            continue
         center = axes[axis] * bound + axes[1 - axis] * obj_local[1 - axis]
         if len(points) >= 3:
             center, fitted = _fit_line(points, inlier_m=band)

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from anywherevla.navigation.approach import ApproachConfig, approach_pose
+from anywherevla.navigation.approach import ApproachConfig, approach_pose, reach_window, reachable_heights
 from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot, NavigationGrids
 from anywherevla.robots.arm_kinematics import ArmKinematics
@@ -50,6 +50,56 @@ def test_fails_with_a_reason_when_everything_fails():
     assert not nothing.success and "no support surface" in nothing.reason
     blocked = approach_pose(np.array([3.8, 3.3, 0.85]), grid, path_check=lambda xy: np.zeros(len(xy), bool))
     assert not blocked.success and "no path" in blocked.reason
+
+
+WALL_TOP_M, TABLE_TOP_M = 1.30, 0.75  # the highest returns the grids keep: the band's top, a table's top
+
+
+def room_with_furniture(walls, tables, objects_xy=()):
+    """A mapped room: wall and table cells occupied with the heights of their returns, the rest free;
+    each object one occupied cell just above its table."""
+    state = np.full((90, 90), FREE, dtype=np.int8)
+    top = np.full(state.shape, -np.inf, dtype=np.float32)
+    for cells, height in [(w, WALL_TOP_M) for w in walls] + [(t, TABLE_TOP_M) for t in tables]:
+        state[cells] = OCCUPIED
+        top[cells] = height
+    for xy in objects_xy:
+        row, col = np.floor(np.asarray(xy)[::-1] / RES).astype(int)
+        state[row, col], top[row, col] = OCCUPIED, TABLE_TOP_M + 0.22
+    return GridSnapshot(state, np.full(state.shape, 0.5, np.float32), np.ones(state.shape, bool), (0.0, 0.0), RES, top)
+
+
+def _check_stands_at(result, normal, grid):
+    assert result.success, result.reason
+    assert result.edge_normal_xy == pytest.approx(normal, abs=0.1)
+    facing = np.array([math.cos(result.pose.yaw), math.sin(result.pose.yaw)])
+    assert facing @ -np.asarray(normal) > math.cos(math.radians(12))
+    row, col = grid.world_to_cell([result.pose.x, result.pose.y])
+    assert grid.occupancy[row, col] == FREE
+
+
+def test_desk_against_a_wall_is_approached_from_its_free_edge():
+    east_wall = (slice(10, 80), slice(60, 62))  # x 4.80..4.96
+    desk = (slice(40, 55), slice(53, 60))  # x 4.24..4.80 (against the wall), y 3.20..4.40
+    obj = np.array([4.33, 3.8, 0.86])  # 9 cm in from the free west edge
+    grid = room_with_furniture([east_wall], [desk], [obj[:2]])
+    result = approach_pose(obj, grid)
+    _check_stands_at(result, [-1.0, 0.0], grid)
+    assert result.pose.x < 4.24 - FootprintConfig().radius_m
+
+
+@pytest.mark.parametrize(
+    ("obj_xy", "normal"),
+    [((4.05, 5.25), (-1.0, 0.0)), ((4.5, 5.05), (0.0, -1.0))],
+    ids=["near the west edge", "near the south edge"],
+)
+def test_table_in_a_corner_is_approached_from_a_free_edge(obj_xy, normal):
+    east_wall = (slice(10, 80), slice(60, 62))
+    north_wall = (slice(70, 72), slice(10, 62))  # y 5.60..5.76
+    table = (slice(62, 70), slice(50, 60))  # x 4.00..4.80, y 4.96..5.60: in the north-east corner
+    obj = np.array([*obj_xy, 0.86])
+    grid = room_with_furniture([east_wall, north_wall], [table], [obj_xy])
+    _check_stands_at(approach_pose(obj, grid), normal, grid)
 
 
 def _map_around(sim, viewpoints, table_xy):
@@ -131,3 +181,34 @@ def test_approach_poses_put_table_objects_in_reach(world_name):
         assert min(errors) <= ik.position_tolerance_m, f"{world_name} seed {seed}: IK error {min(errors):.3f} m"
         tried += 1
     assert tried >= 8
+
+
+class _BandReach:
+    """A reach model whose side grasp is solvable 0.10-0.40 m out, at grasp heights 0.50-0.90 m."""
+
+    height_step_m = 0.02
+
+    def __init__(self):
+        self.heights_asked: set[int] = set()
+
+    def horizontal_range(self, height_m):
+        self.heights_asked.add(round(height_m / self.height_step_m))
+        return (0.10, 0.40) if 0.50 - 1e-9 <= height_m <= 0.90 + 1e-9 else None
+
+
+def test_reachable_heights_are_the_ends_of_the_grasp_band():
+    config, model = ApproachConfig(), _BandReach()
+    lowest, highest = reachable_heights(config, model)
+    assert lowest == pytest.approx(0.50 - config.grasp_height_above_centroid_m)
+    assert highest == pytest.approx(0.90 + config.grasp_height_below_centroid_m)
+    assert len(model.heights_asked) < 20  # a bisection, not a scan of the 80 heights searched
+    assert reach_window(highest, config, model) is not None and reach_window(highest + 0.03, config, model) is None
+    assert reach_window(lowest, config, model) is not None and reach_window(lowest - 0.03, config, model) is None
+
+
+def test_an_object_too_high_is_refused_with_the_heights_the_arm_reaches():
+    grid = grid_with_table()
+    result = approach_pose(np.array([3.8, 3.3, 1.10]), grid, reach_model=_BandReach())
+    assert not result.success and result.candidates_checked == 0
+    assert "1.10 m" in result.reason and "0.48-0.96 m" in result.reason
+    assert result.reachable_heights_m == pytest.approx((0.48, 0.96))

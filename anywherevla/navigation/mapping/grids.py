@@ -100,13 +100,19 @@ class GridGeometry:
 
 @dataclass(frozen=True)
 class GridSnapshot(GridGeometry):
-    """The grids as arrays (rows = y, cols = x), with their origin and resolution."""
+    """The grids as arrays (rows = y, cols = x), with their origin and resolution.
+
+    ``obstacle_top_m`` is the highest obstacle return in each cell (LiDAR and depth, inside the footprint's
+    band; -inf where none): it tells a table top at 0.75 m from the wall it stands against. None when the
+    grid has no heights (a grid drawn by hand or from a floor plan).
+    """
 
     occupancy: np.ndarray  # int8: -1 unknown, 0 free, 100 occupied
     probability: np.ndarray  # float32 occupancy probability (0.5 where unknown)
     camera_seen: np.ndarray  # bool: the navigation camera has seen the cell
     origin_xy: tuple[float, float]
     resolution_m: float
+    obstacle_top_m: np.ndarray | None = None  # float32 metres above the floor
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -339,4 +345,6 @@ class NavigationGrids:
         occupancy[self.observed] = FREE
         occupancy[self.observed & (self.log_odds > self._l_occ)] = OCCUPIED
         prob[~self.observed] = 0.5
-        return GridSnapshot(occupancy, prob, self.camera_seen.copy(), self.origin_xy, self.config.resolution_m)
+        return GridSnapshot(
+            occupancy, prob, self.camera_seen.copy(), self.origin_xy, self.config.resolution_m, self.hit_top.copy()
+        )

@@ -9,6 +9,7 @@ from anywherevla.sim.world import (
     load_world,
     parse_world,
 )
+from anywherevla.sim.world_model import ROBOT_RADIUS_M
 from tests.sim.helpers import one_room_world
 
 
@@ -20,6 +21,24 @@ def test_builtin_worlds_are_listed_and_valid():
     lab = load_world("lab")
     lo, hi = lab.bounds()
     assert (hi - lo)[0] >= 20 and (hi - lo)[1] >= 15
+
+
+@pytest.mark.parametrize("name", builtin_worlds())
+def test_every_builtin_world_holds_the_papers_scene(name):
+    world = load_world(name)  # valid: the start is free, furniture in rooms, objects on furniture
+    assert "bottle" in [o.cls for o in world.objects]  # the paper's command's target
+    assert all(door.width_m > 2 * ROBOT_RADIUS_M for door in world.doors)  # the robot passes every door
+    seeded = load_world(name, seed=0, radius_m=5.0)  # the paper's trials: objects within R_e = 5 m
+    assert seeded.objects != world.objects and len(seeded.objects) == len(world.objects)
+
+
+@pytest.mark.parametrize("name", ["studio", "office", "house"])
+def test_the_other_layouts_have_surfaces_of_several_heights_and_look_alike_objects(name):
+    world = load_world(name)
+    heights = {world.furniture_by_name(o.on).top_z_m for o in world.objects}
+    assert len(heights) >= 3, f"{name}: objects on surfaces of {sorted(heights)} m only"
+    classes = [o.cls for o in world.objects]
+    assert classes.count("bottle") >= 2  # two instances: the command must pick one
 
 
 def test_shared_edge_has_one_wall_and_door_cuts_it():

@@ -151,6 +151,7 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
         "modules": {},
         "collisions": sim.collision_steps - collisions_before,
         "robot_success": report.success,
+        "set_aside": [entry.to_dict() for entry in report.set_aside],
         "failure": report.failure_reason,
     }
     truth_index, truth_xyz = _truth_target(sim, graph, report, odometry_to_world)

@@ -6,9 +6,10 @@
   instance that satisfies the command's relations ("the bottle on the table") above the confidence
   threshold; skipped when the map already has one (several commands in one session share the map).
 - approach: the approach pose at the support surface's edge, driven to with the navigator; a failed
-  approach is retried once from another edge candidate.
+  drive is retried once from another edge candidate. An instance the arm cannot reach (no grasp at its
+  height, no free edge of its surface with it in reach) is set aside and exploration resumes for another.
 - close look: at the approach pose, the target is detected again at close range; when it is not where the
-  map put it, the instance is rejected and exploration resumes.
+  map put it, the instance is set aside and exploration resumes.
 - manipulate: the policy (scripted grasp or a LeRobot checkpoint such as SmolVLA) at 15 Hz with the graph's
   prompt; success on the robot's own evidence (the jaws closed on something and the object left its
   place); retried once.
@@ -57,6 +58,9 @@ class MissionConfig:
     manipulate_timeout_s: float = 40.0
     deliver_timeout_s: float = 120.0
     approach_attempts: int = 2  # the first edge candidate, then another
+    # Instances of the target tried (each one set aside, out of reach or not confirmed by the close look,
+    # sends the robot back to exploring) before the mission gives up
+    max_instances_tried: int = 3
     manipulate_attempts: int = 2  # one retry
     # The close look at the approach pose: how long to map, and how far the object may be from the estimate
     close_look_s: float = 1.5
@@ -126,7 +130,7 @@ class Mission:
         self.report: MissionReport | None = None
         self.trajectory: list[tuple[float, float, float]] = []  # map-frame (t, x, y) of every tick
         self.approach_pose: Pose2D | None = None
-        self._rejected: set[int] = set()  # object ids a close look showed to be wrong
+        self._set_aside: dict[int, str] = {}  # object id -> why it was passed over (out of reach, close look)
         mapper.listeners.append(self._tick)
 
     # ----- public -----------------------------------------------------------------------------------
@@ -147,18 +151,19 @@ class Mission:
                 if target is None:
                     return report.finish(clock.now())
             if graph.has("approach") or graph.has("manipulate"):
-                for _attempt in range(2):  # a close look may send the robot back to exploring once
-                    ok = self._approach(target, report)
-                    if not ok:
+                for tried in range(1, self.config.max_instances_tried + 1):
+                    outcome = self._approach(target, report)
+                    if outcome == "failed":
                         return report.finish(clock.now())
-                    target, looked = self._close_look(graph, target, report)
-                    if looked:
-                        break
+                    if outcome == "reached":
+                        target, looked = self._close_look(graph, target, report)
+                        if looked:
+                            break
+                    if tried == self.config.max_instances_tried:
+                        return report.finish(clock.now())
                     target = self._find(graph, command_pose, report, again=True)
                     if target is None:
                         return report.finish(clock.now())
-                else:
-                    return report.finish(clock.now())
             if graph.has("manipulate"):
                 if not self._manipulate(graph, query, target, report):
                     return report.finish(clock.now())
@@ -196,7 +201,7 @@ class Mission:
         details = {k: v for k, v in result.to_dict().items() if k not in ("success", "reason", "time_s", "target")}
         target = result.target if result.reason == "target found" else None
         if target is None:
-            reason = f"no {query} that satisfies the command was found ({result.reason})"
+            reason = self._none_found(query, result.reason)
             report.add(PhaseResult("explore", False, elapsed, reason, details))
             return None
         details["object_id"] = target.id
@@ -204,7 +209,9 @@ class Mission:
         report.set_target(target)
         return target
 
-    def _approach(self, target: SemanticObject, report: MissionReport) -> bool:
+    def _approach(self, target: SemanticObject, report: MissionReport) -> str:
+        """Drive to an approach pose of the target: "reached", "unreachable" (no approach pose: the target
+        is set aside) or "failed" (the navigator could not get there)."""
         c = self.config
         self.phase = "approach"
         t0 = self.robot.clock.now()
@@ -223,6 +230,12 @@ class Mission:
                 return ok
 
             result = approach_pose(target.centroid, snapshot, c.approach, path_check=path_check, footprint=c.footprint)
+            if not result.success and attempt == 0:
+                why = self._unreachable_reason(target, result)
+                self._put_aside(target, why, report)
+                details = {"object_id": target.id, "set_aside": True}
+                report.add(PhaseResult("approach", False, self.robot.clock.now() - t0, why, details))
+                return "unreachable"
             if not result.success:
                 reasons.append(result.reason)
                 break
@@ -247,10 +260,10 @@ class Mission:
                         },
                     )
                 )
-                return True
+                return "reached"
             reasons.append(f"navigation: {nav.reason}")
         report.add(PhaseResult("approach", False, self.robot.clock.now() - t0, "; ".join(reasons) or "failed"))
-        return False
+        return "failed"
 
     def _close_look(self, graph: TaskGraph, target: SemanticObject, report: MissionReport):
         """Map a moment at the approach pose, then check the target with a fresh detection and depth.
@@ -274,8 +287,8 @@ class Mission:
             report.add(PhaseResult("close_look", True, elapsed, "target confirmed", {"points": len(points)}))
             report.set_target(refreshed)
             return refreshed, True
-        self._rejected.add(target.id)
         reason = f"the {graph.target.detector_query} is not where the map put it ({len(points)} depth points)"
+        self._put_aside(target, f"was not where the map put it ({len(points)} depth points at a close look)", report)
         report.add(PhaseResult("close_look", False, elapsed, reason))
         return None, False
 
@@ -342,16 +355,44 @@ class Mission:
         return ok
 
     # ----- helpers ----------------------------------------------------------------------------------
+    def _put_aside(self, obj: SemanticObject, reason: str, report: MissionReport) -> None:
+        """Pass over this instance from now on (later commands too: the map is shared), saying why."""
+        self._set_aside[obj.id] = reason
+        report.add_set_aside(obj, reason)
+        logger.info("%s #%d set aside: %s", obj.class_name, obj.id, reason)
+
+    def _unreachable_reason(self, obj: SemanticObject, result) -> str:
+        """Why the approach found no pose for ``obj``, in the words of the robot's reach."""
+        heights = result.reachable_heights_m
+        if heights is None:
+            return f"cannot be approached: {result.reason}"
+        surface_m = float(obj.centroid[2] - obj.extent[2] / 2)
+        return (
+            f"is on a surface {surface_m:.2f} m high (its centre {obj.centroid[2]:.2f} m); the arm's side grasp "
+            f"reaches object centres {heights[0]:.2f}-{heights[1]:.2f} m high"
+        )
+
+    def _none_found(self, query: str, exploration: str) -> str:
+        """The explore phase's failure: what was found and set aside, if anything, else that nothing was."""
+        found = self.mapper.semantic_map.objects(query)
+        passed = [(o.id, self._set_aside[o.id]) for o in found if o.id in self._set_aside]
+        if not passed:
+            return f"no {query} that satisfies the command was found ({exploration})"
+        if len(passed) == 1:
+            return f"the only {query} found {passed[0][1]} (exploration: {exploration})"
+        every = "; ".join(f"#{object_id} {why}" for object_id, why in passed)
+        return f"no {query} found can be picked: {every} (exploration: {exploration})"
+
     def _acceptor(self, target_spec):
         accept = self.grounder.acceptor(target_spec)
-        return lambda obj: obj.id not in self._rejected and accept(obj)
+        return lambda obj: obj.id not in self._set_aside and accept(obj)
 
     def _grounded(self, target_spec, query: str) -> SemanticObject | None:
         threshold = self.config.explorer.target_min_confidence
         candidates = [
             o
             for o in self.mapper.semantic_map.objects(query)
-            if o.id not in self._rejected and o.confidence >= threshold
+            if o.id not in self._set_aside and o.confidence >= threshold
         ]
         return self.grounder.choose(target_spec, candidates).object if candidates else None
 

@@ -26,6 +26,25 @@ class PhaseResult:
         }
 
 
+@dataclass(frozen=True)
+class SetAside:
+    """An instance of the target the mission passed over, and why (out of the arm's reach, not where the map
+    put it)."""
+
+    object_id: int
+    class_name: str
+    estimate_xyz: tuple[float, float, float]  # map frame
+    reason: str
+
+    def to_dict(self) -> dict:
+        return {
+            "object_id": self.object_id,
+            "class": self.class_name,
+            "estimate_xyz": [round(v, 4) for v in self.estimate_xyz],
+            "reason": self.reason,
+        }
+
+
 @dataclass
 class MissionReport:
     task: dict  # the task graph
@@ -33,6 +52,7 @@ class MissionReport:
     start_time_s: float
     phases: list[PhaseResult] = field(default_factory=list)
     target: SemanticObject | None = None
+    set_aside: list[SetAside] = field(default_factory=list)  # instances passed over, in order
     success: bool = False  # every phase the task needs succeeded, on the robot's own evidence
     time_s: float = 0.0
 
@@ -41,6 +61,10 @@ class MissionReport:
 
     def set_target(self, obj: SemanticObject) -> None:
         self.target = obj
+
+    def add_set_aside(self, obj: SemanticObject, reason: str) -> None:
+        xyz = tuple(float(v) for v in obj.centroid)
+        self.set_aside.append(SetAside(obj.id, obj.class_name, xyz, reason))  # type: ignore[arg-type]
 
     def phase(self, name: str) -> PhaseResult | None:
         """The last result of a phase (a phase may run more than once)."""
@@ -73,5 +97,6 @@ class MissionReport:
                 "estimate_xyz": [round(float(v), 4) for v in t.centroid],
                 "confidence": round(t.confidence, 4),
             },
+            "set_aside": [s.to_dict() for s in self.set_aside],
             "failure": self.failure_reason,
         }

@@ -39,7 +39,16 @@ def _add_tour(sub) -> None:
 def _add_parse(sub) -> None:
     parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
     parse.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
-    parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
+    parse.add_argument(
+        "--world",
+        default=None,
+        help="read it for this simulated world (name or world file): its rooms, furniture and object classes",
+    )
+    parse.add_argument(
+        "--open-vocabulary",
+        action="store_true",
+        help="the robot's open-vocabulary detector (OWLv2, Grounding DINO): any noun is an object to look for",
+    )
 
 
 def _add_config(sub) -> None:
@@ -66,9 +75,17 @@ def _add_policy_arguments(parser) -> None:
 
 
 def _add_run(sub) -> None:
-    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
-    run.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
-    run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it, or on the robot")
+    run.add_argument(
+        "instruction",
+        nargs="?",
+        help=f"e.g. {EXAMPLE_INSTRUCTION!r}; on the robot, none: commands are read one after another from the terminal",
+    )
+    from anywherevla.mission.deploy import add_robot_arguments
+
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    add_robot_arguments(run, where)
     run.add_argument(
         "--seed",
         type=int,
@@ -94,12 +111,40 @@ def _add_bench(sub) -> None:
 
 
 def _add_eval(sub) -> None:
+    from anywherevla.eval.executors import EXECUTORS
+    from anywherevla.eval.plan import DEFAULT_PLACEMENT
+    from anywherevla.sim.randomizer import PLACEMENTS
+
     ev = sub.add_parser("eval", help="seeded episodes per exploration radius, success by module, time against radius")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per radius (default: 50)")
     ev.add_argument("--radii", default="2.5,5,7.5,10", help="exploration radii R_e in metres (default: 2.5,5,7.5,10)")
     ev.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     _add_policy_arguments(ev)
-    ev.add_argument("--workers", type=int, default=1, help="episodes run in parallel processes (default: 1)")
+    ev.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="episodes in flight at once (default: 1 local process; on Ray, the cluster's CPUs)",
+    )
+    ev.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default=EXECUTORS[0],
+        help="where episodes run: local processes, or tasks on a Ray cluster (default: local)",
+    )
+    ev.add_argument(
+        "--address",
+        default=None,
+        help="the Ray cluster's address, HOST:PORT or ray://HOST:PORT (default: the one started on this machine, "
+        "else a new local one)",
+    )
+    ev.add_argument(
+        "--placement",
+        choices=PLACEMENTS,
+        default=DEFAULT_PLACEMENT,
+        help="where a seed puts the command's target: on a surface within the arm's reach, as in the paper's "
+        f"trials, or on any support surface (default: {DEFAULT_PLACEMENT})",
+    )
     ev.add_argument("--seed", type=int, default=0, help="episode i at every radius uses seed SEED+i (default: 0)")
     ev.add_argument("--out", default="outputs/eval", help="output folder; a folder with episodes.jsonl is resumed")
     ev.add_argument(
@@ -150,18 +195,39 @@ def _cmd_tour(args) -> int:
     return EXIT_OK
 
 
-def _cmd_parse(args) -> int:
-    from anywherevla.task import TaskParseError, parse_instruction
+def _parse(instruction: str, world=None, open_vocabulary: bool = False):
+    """The instruction's task graph, or None after printing why it is not one (exit 2).
 
-    rooms = ()
+    In a simulated world the detector finds the world's objects only, so a task naming another class is
+    refused with the classes the world has; ``open_vocabulary``: the robot's detector, which looks for any noun.
+    Without either: the vocabulary's built-in classes."""
+    from anywherevla.task import TaskParseError, parse_instruction, require_object_classes
+
+    rooms = [] if world is None else [room.name for room in world.rooms]
+    furniture = [] if world is None else [f.name for f in world.furniture]
+    try:
+        graph = parse_instruction(
+            instruction,
+            room_names=rooms,
+            furniture_names=furniture,
+            open_vocabulary=open_vocabulary or world is not None,
+        )
+        if world is not None and not open_vocabulary:
+            require_object_classes(graph, [obj.cls for obj in world.objects])
+    except TaskParseError as err:
+        print(f"anywherevla: {err}", file=sys.stderr)
+        return None
+    return graph
+
+
+def _cmd_parse(args) -> int:
+    world = None
     if args.world is not None:
         from anywherevla.sim.world import load_world
 
-        rooms = [room.name for room in load_world(args.world).rooms]
-    try:
-        graph = parse_instruction(args.instruction, room_names=rooms)
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
+        world = load_world(args.world)
+    graph = _parse(args.instruction, world, args.open_vocabulary)
+    if graph is None:
         return EXIT_BAD_INPUT
     print(graph.to_json())
     return EXIT_OK
@@ -180,26 +246,19 @@ def _positive_float(text: str) -> float:
 def _settings(args):
     """The config file's settings (or the defaults) with the command line's --radius, --policy and
     --pose-source laid over them; a bad key or value raises ConfigError before anything starts."""
-    from anywherevla.config import AnywhereVLAConfig, apply_overrides, load_config
+    from anywherevla.config import command_settings
 
-    config = load_config(args.config) if args.config else AnywhereVLAConfig()
-    overrides: dict = {}
-    if getattr(args, "radius", None) is not None:
-        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": args.radius}}}
-    if args.policy is not None:
-        overrides["policy"] = {"path": args.policy}
-    if args.pose_source is not None:
-        overrides["localization"] = {"source": args.pose_source}
-    return apply_overrides(config, overrides)
+    return command_settings(args.config, getattr(args, "radius", None), args.policy, args.pose_source)
 
 
 def _bad_policy(policy: str) -> str | None:
-    if policy == "scripted" or Path(policy).is_dir():
-        return None
-    return (
-        f"--policy {policy!r} is neither 'scripted' nor a checkpoint folder "
-        "(e.g. outputs/train/checkpoints/last/pretrained_model)"
-    )
+    from anywherevla.mission.session import check_policy
+
+    try:
+        check_policy(policy)
+    except FileNotFoundError as err:
+        return str(err)
+    return None
 
 
 def _cmd_config(args) -> int:
@@ -210,17 +269,24 @@ def _cmd_config(args) -> int:
 
 
 def _cmd_run(args) -> int:
+    if args.robot is not None:
+        from anywherevla.mission.deploy import run_on_robot
+
+        return run_on_robot(args)
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.sim.world import load_world
-    from anywherevla.task import TaskParseError, parse_instruction
 
+    if args.instruction is None:
+        print(
+            "anywherevla: run needs an instruction (only on the robot are commands read from the terminal)",
+            file=sys.stderr,
+        )
+        return EXIT_BAD_INPUT
     config = _settings(args)
     world = load_world(args.world)  # a bad world is refused before anything starts
-    try:
-        graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
+    graph = _parse(args.instruction, world)
+    if graph is None:
         return EXIT_BAD_INPUT
     bad = _bad_policy(config.policy.path)
     if bad:
@@ -263,6 +329,7 @@ def _cmd_eval(args) -> int:
         INSTRUCTION_VARIANTS,
         SUMMARY_JSON,
         SUMMARY_MD,
+        ExecutorUnavailable,
         parse_radii,
         plan_episodes,
         read_records,
@@ -284,8 +351,10 @@ def _cmd_eval(args) -> int:
         return bad(str(err))
     if args.episodes < 1:
         return bad(f"--episodes must be >= 1, got {args.episodes}")
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         return bad(f"--workers must be >= 1, got {args.workers}")
+    if args.address and args.executor != "ray":
+        return bad(f"--address {args.address}: only --executor ray connects to an address")
     if not args.timeout > 0:
         return bad(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
     config = _settings(args)
@@ -300,7 +369,7 @@ def _cmd_eval(args) -> int:
             return bad(f"the command {text!r} does not parse for {world.name}: {err}")
     if _bad_policy(policy):
         return bad(_bad_policy(policy))
-    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source)
+    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source, args.placement)
     out = Path(args.out)
     planned = {s.key for s in specs}
     other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {policy}
@@ -308,6 +377,13 @@ def _cmd_eval(args) -> int:
         return bad(
             f"{out / EPISODES_FILE} holds these episodes run with --policy {sorted(map(str, other))[0]!r}; "
             "use the same policy to resume or another --out"
+        )
+    # records that name no placement were drawn before targets were placed within reach: anywhere
+    drawn = {r.get("placement", "any") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned}
+    if drawn - {args.placement}:
+        return bad(
+            f"{out / EPISODES_FILE} holds these episodes drawn with --placement {sorted(drawn - {args.placement})[0]}; "
+            "use the same placement to resume or another --out"
         )
     try:
         records = run_evaluation(
@@ -318,7 +394,11 @@ def _cmd_eval(args) -> int:
             show_progress=not args.quiet,
             save_maps=args.maps,
             config=config,
+            executor=args.executor,
+            address=args.address,
         )
+    except ExecutorUnavailable as err:
+        return bad(str(err))
     except KeyboardInterrupt:
         print(f"anywherevla eval: interrupted; the same command resumes from {out / EPISODES_FILE}", file=sys.stderr)
         return 130

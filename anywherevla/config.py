@@ -30,6 +30,7 @@ import yaml
 from draccus.utils import ParsingError
 from draccus.wrappers.docstring import get_attribute_docstring
 
+from anywherevla.mission.deploy import DeployConfig
 from anywherevla.mission.mission import MissionConfig
 from anywherevla.navigation.localization import LocalizationConfig
 from anywherevla.navigation.mapping.mapper import MapperConfig
@@ -53,12 +54,13 @@ class PolicyConfig:
 
 @dataclass
 class AnywhereVLAConfig:
-    """The robot-side stack's settings: mission, mapping, localisation and policy."""
+    """The robot-side stack's settings: mission, mapping, localisation, policy and, on the robot, the deploy checks."""
 
     mission: MissionConfig = field(default_factory=MissionConfig)
     mapper: MapperConfig = field(default_factory=MapperConfig)
     localization: LocalizationConfig = field(default_factory=LocalizationConfig)
     policy: PolicyConfig = field(default_factory=PolicyConfig)
+    deploy: DeployConfig = field(default_factory=DeployConfig)
 
 
 class ConfigError(ValueError):
@@ -71,6 +73,36 @@ class ConfigError(ValueError):
 
 
 # ----- reading -------------------------------------------------------------------------------------------
+def command_settings(
+    config_path: str | Path | None = None,
+    radius_m: float | None = None,
+    policy: str | None = None,
+    pose_source: str | None = None,
+) -> AnywhereVLAConfig:
+    """A command's settings: the file's (or the defaults) with the command line's R_e, policy and pose source
+    laid over them, where given; a bad key or value raises :class:`ConfigError` before anything starts."""
+    config = load_config(config_path) if config_path else AnywhereVLAConfig()
+    return with_overrides(config, radius_m, policy, pose_source)
+
+
+def with_overrides(
+    config: AnywhereVLAConfig,
+    radius_m: float | None = None,
+    policy: str | None = None,
+    pose_source: str | None = None,
+) -> AnywhereVLAConfig:
+    """A copy of ``config`` with R_e (``mission.explorer.frontier.exploration_radius_m``), the policy path and
+    the pose source replaced where given."""
+    overrides: dict = {}
+    if radius_m is not None:
+        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": radius_m}}}
+    if policy is not None:
+        overrides["policy"] = {"path": policy}
+    if pose_source is not None:
+        overrides["localization"] = {"source": pose_source}
+    return apply_overrides(config, overrides)
+
+
 def load_config(path: str | Path, base: AnywhereVLAConfig | None = None) -> AnywhereVLAConfig:
     """The settings of a YAML file laid over ``base`` (default: the defaults); keys it omits keep theirs."""
     path = Path(path)

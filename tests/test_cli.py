@@ -76,3 +76,13 @@ def test_run_keeps_the_files_placement_unless_a_seed_is_given(monkeypatch, tmp_p
     assert seen == {"world": "apartment", "seed": seed}
     as_filed = load_world("apartment").objects
     assert (load_world("apartment", seed=seen["seed"]).objects == as_filed) == (seed is None)
+
+
+def test_run_refuses_an_object_the_simulated_world_lacks_before_starting(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "pick up the stapler", "--world", "apartment", "--out", str(out), "--quiet"]) == 2
+    assert (
+        "the simulated world has no stapler; it has: bottle, cup, can, book, apple, bowl, box"
+        in capsys.readouterr().err
+    )
+    assert not out.exists()

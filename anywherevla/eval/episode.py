@@ -16,10 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from anywherevla.config import AnywhereVLAConfig, apply_overrides
-from anywherevla.mission.map_picture import draw_mission_map
+from anywherevla.config import AnywhereVLAConfig, with_overrides
 from anywherevla.mission.mission import Mission
 from anywherevla.mission.progress import ProgressDisplay
+from anywherevla.mission.report import mission_record
+from anywherevla.mission.session import build_mission, check_policy, write_mission_outputs
 from anywherevla.task import NamedRoom, TaskGraph
 
 MODULE_DEFINITIONS = {
@@ -62,55 +63,29 @@ def open_session(
     pose_source: str | None = None,
     config: AnywhereVLAConfig | None = None,
     progress: ProgressDisplay | None = None,
+    reachable_target: str | None = None,
 ) -> SimSession:
     """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
 
     ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
-    ``mission.explorer.frontier.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a ``seed``, the objects
-    are placed at random within R_e of the start (the paper's trials); with None, as the world file puts them.
+    ``mission.explorer.frontier.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a
+    ``seed``, the objects are placed at random within R_e of the start (the paper's trials), those of the class
+    ``reachable_target`` (the command's target) within the arm's reach; with None, as the world file puts them.
     """
-    from anywherevla.navigation.localization import make_pose_source
-    from anywherevla.navigation.mapping.mapper import Mapper
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
 
-    overrides: dict = {}
-    if radius_m is not None:
-        overrides["mission"] = {"explorer": {"frontier": {"exploration_radius_m": radius_m}}}
-    if policy is not None:
-        overrides["policy"] = {"path": policy}
-    if pose_source is not None:
-        overrides["localization"] = {"source": pose_source}
-    config = apply_overrides(config if config is not None else AnywhereVLAConfig(), overrides)
+    config = with_overrides(config if config is not None else AnywhereVLAConfig(), radius_m, policy, pose_source)
     radius_m = config.mission.explorer.frontier.exploration_radius_m
-    policy = config.policy.path
-    scripted = policy == "scripted"
-    if not scripted and not Path(policy).exists():
-        raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
-    cameras = [] if scripted else ["wrist", "base", "third_person"]
-    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
+    check_policy(config.policy.path)
+    cameras = [] if config.policy.path == "scripted" else ["wrist", "base", "third_person"]
+    placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
+    robot = HermesBotSim(
+        HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)
+    )
     robot.connect()
     sim = robot.simulation
-    localization = config.localization
-    pose = make_pose_source(localization.source, robot, localization)
-    mapper = Mapper(robot, SimulatedDetector(sim), pose, [], config.mapper, footprint=config.mission.footprint)
-
-    if scripted:
-        from anywherevla.policies.scripted import ScriptedGraspPolicy
-
-        def policy_factory(r):
-            return ScriptedGraspPolicy(r, mapper.detector, config.policy.scripted)
-    else:
-        from anywherevla.policies.smolvla import LeRobotPolicyRunner
-
-        runner = LeRobotPolicyRunner.for_robot(
-            policy, robot, config.policy.device, n_action_steps=config.policy.n_action_steps
-        )
-
-        def policy_factory(r):
-            return runner
-
     start = start_pose_in_world(sim)
     rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
     session = SimSession(world, seed, radius_m, robot, None, config)  # type: ignore[arg-type]
@@ -122,7 +97,7 @@ def open_session(
         if progress is not None:
             progress(mission)
 
-    session.mission = Mission(robot, mapper, policy_factory, config.mission, rooms, on_tick=on_tick)
+    session.mission = build_mission(robot, SimulatedDetector(sim), config, rooms, on_tick=on_tick)
     return session
 
 
@@ -137,23 +112,9 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
     wall = time.perf_counter()
     report = session.mission.run(graph)
     wall = time.perf_counter() - wall
-    out = {
-        "instruction": graph.instruction,
-        "task": graph.to_dict(),
-        "world": session.world,
-        "seed": session.seed,
-        "radius_m": session.radius_m,
-        "success": False,
-        "time_s": round(report.time_s, 2),
-        "wall_s": round(wall, 2),
-        "phases": [p.to_dict() for p in report.phases],
-        "target": None,
-        "modules": {},
-        "collisions": sim.collision_steps - collisions_before,
-        "robot_success": report.success,
-        "set_aside": [entry.to_dict() for entry in report.set_aside],
-        "failure": report.failure_reason,
-    }
+    out = mission_record(graph, report, session.radius_m, wall)
+    out.update(world=session.world, seed=session.seed, success=False, target=None, modules={})
+    out["collisions"] = sim.collision_steps - collisions_before
     truth_index, truth_xyz = _truth_target(sim, graph, report, odometry_to_world)
     estimate_world = None
     if report.target is not None:
@@ -167,18 +128,13 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
             "confidence": None if report.target is None else round(report.target.confidence, 4),
             "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
             "error_m": None if error is None else round(error, 4),
+            "in_arm_reach": None if truth_index is None else _in_arm_reach(session, truth_index),
         }
     out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
     if out_dir is not None:
-        import json
-
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "report.json").write_text(json.dumps(out, indent=2))
-        draw_mission_map(
-            session.mission, out_dir / "map.png", title=f"{session.world} seed {session.seed}: {graph.instruction}"
-        )
+        title = f"{session.world} seed {session.seed}: {graph.instruction}"
+        write_mission_outputs(Path(out_dir), out, session.mission, title)
     return out
 
 
@@ -223,6 +179,15 @@ def _truth_target(sim, graph, report, odometry_to_world):
         best = min(candidates, key=lambda i: float(np.hypot(*(positions[i][:2] - (start.x, start.y)))))
     # where the object was at the start of the command (the world file's), not where the robot carried it
     return best, sim.world.object_position(sim.world.objects[best])
+
+
+def _in_arm_reach(session, truth_index: int) -> bool:
+    """Whether the target, where the episode started it, lay within the arm's envelope (the approach's reach)."""
+    from anywherevla.sim.arm_envelope import ArmEnvelope
+    from anywherevla.sim.world_model import ROBOT_RADIUS_M
+
+    world = session.robot.simulation.world
+    return ArmEnvelope(ROBOT_RADIUS_M, session.config.mission.approach).contains(world, world.objects[truth_index])
 
 
 def _in_box(sim, graph) -> bool:

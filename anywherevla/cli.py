@@ -86,7 +86,12 @@ def _add_run(sub) -> None:
     where = run.add_mutually_exclusive_group()
     where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     add_robot_arguments(run, where)
-    run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
+    run.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="randomise object placement (and sensor noise) with this seed (default: the world file's placement)",
+    )
     run.add_argument(
         "--radius",
         type=_positive_float,
@@ -287,7 +292,8 @@ def _cmd_run(args) -> int:
     if bad:
         print(f"anywherevla: {bad}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    progress = ProgressDisplay(f"{world.name} seed {args.seed}", enabled=not args.quiet)
+    placement = "as in the file" if args.seed is None else f"seed {args.seed}"
+    progress = ProgressDisplay(f"{world.name} {placement}", enabled=not args.quiet)
     with progress:
         session = open_session(args.world, args.seed, config=config, progress=progress)
         try:

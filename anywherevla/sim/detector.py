@@ -225,7 +225,19 @@ class SimulatedDetector:
         frame has been rendered yet.
         """
         names = check_class_names(class_names)
-        truth = self._frame_truth(rgb, frame_seq)
+        check_rgb_image(rgb)
+        return self._detect(self._frame_truth(rgb.shape[:2], frame_seq), names)
+
+    def detect_frame(self, frame: CameraFrame, class_names: list[str]) -> list[Detection]:
+        """``detect`` on a CameraFrame, refusing it unless it is the simulator's last nav frame.
+
+        Only the frame's size and sequence number are read (from its depth image, which has the RGB image's
+        size): the simulator renders a frame's RGB image only when something reads it.
+        """
+        names = check_class_names(class_names)
+        return self._detect(self._frame_truth(frame.depth_m.shape[:2], frame.seq), names)
+
+    def _detect(self, truth: _FrameTruth, names: list[str]) -> list[Detection]:
         if not names:
             return []
         cfg = self.config
@@ -270,10 +282,6 @@ class SimulatedDetector:
         detections.sort(key=lambda d: -d.score)
         return detections
 
-    def detect_frame(self, frame: CameraFrame, class_names: list[str]) -> list[Detection]:
-        """``detect`` on a CameraFrame, refusing it unless it is the simulator's last nav frame."""
-        return self.detect(frame.rgb, class_names, frame_seq=frame.seq)
-
     def visibility(self) -> list[ObjectVisibility]:
         """Per-object truth of the last nav frame as the noise model sees it (for tests, tuning and evaluation)."""
         instances = self.simulation.last_nav_instances
@@ -301,14 +309,13 @@ class SimulatedDetector:
         return out
 
     # ----- truth of the frame ---------------------------------------------------------------------------------
-    def _frame_truth(self, rgb: np.ndarray, frame_seq: int | None) -> _FrameTruth:
-        check_rgb_image(rgb)
+    def _frame_truth(self, image_hw: tuple[int, int], frame_seq: int | None) -> _FrameTruth:
         instances = self.simulation.last_nav_instances
         if instances is None:
             raise RuntimeError("no nav frame yet: call simulation.nav_frame() first")
-        if rgb.shape[:2] != instances.shape:
+        if tuple(image_hw) != instances.shape:
             raise ValueError(
-                f"rgb is {rgb.shape[1]}x{rgb.shape[0]} but the last nav frame is "
+                f"the image is {image_hw[1]}x{image_hw[0]} but the last nav frame is "
                 f"{instances.shape[1]}x{instances.shape[0]}: pass the image of the last simulation.nav_frame()"
             )
         if frame_seq is not None and frame_seq != self._current_seq():

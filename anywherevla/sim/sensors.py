@@ -98,10 +98,6 @@ class LidarSimulator:
             -1, 3
         )
 
-    @property
-    def num_rays(self) -> int:
-        return len(self.directions)
-
     def scan(
         self, data: mujoco.MjData, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -130,39 +126,124 @@ class LidarSimulator:
 
 
 class CameraRenderer:
-    """MuJoCo offscreen rendering (EGL headless) of RGB, depth and segmentation images."""
+    """MuJoCo offscreen rendering (EGL headless): RGB images, and depth with per-pixel geom segments.
+
+    A camera's view is first captured (``capture``: the scene's geometry as the simulation state has it
+    now); images are rendered from a captured view. Depth and segments come from one segmentation pass
+    (MuJoCo's depth image is that pass's depth buffer), the RGB image from a lit pass; a view can be
+    rendered later, after the simulation has moved on, and gives the picture of the moment it was captured.
+    """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int):
-        # A small scene buffer: segmentation decoding walks the whole buffer, 10 000 geoms by default.
-        self.renderer = mujoco.Renderer(model, height=height, width=width, max_geom=max(500, 2 * model.ngeom))
+        from mujoco import gl_context
+
+        if gl_context.GLContext is None:
+            raise RuntimeError("MuJoCo has no OpenGL backend: set MUJOCO_GL=egl (headless) or glfw")
         self.model = model
+        self.width, self.height = width, height
+        self._gl = gl_context.GLContext(width, height)
+        self._gl.make_current()
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
+        self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._option = mujoco.MjvOption()
+        # Room for every geom and the scene's decorations; segment decoding walks only the geoms drawn.
+        self._max_geom = 2 * model.ngeom + 16
+        self._scene = mujoco.MjvScene(model, maxgeom=self._max_geom)  # reused for images rendered at once
+        self._cameras: dict[str, mujoco.MjvCamera] = {}
+        extent = model.stat.extent
+        self._znear = np.float32(model.vis.map.znear * extent)
+        self._zfar = np.float32(model.vis.map.zfar * extent)
+        self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+        self._depth = np.empty((height, width), dtype=np.float32)
+
+    def _camera(self, name: str) -> mujoco.MjvCamera:
+        camera = self._cameras.get(name)
+        if camera is None:
+            camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            if camera_id < 0:
+                names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_CAMERA, k) for k in range(self.model.ncam)]
+                raise ValueError(f"no camera '{name}' in the model; cameras: {', '.join(names)}")
+            camera = mujoco.MjvCamera()
+            camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            camera.fixedcamid = camera_id
+            self._cameras[name] = camera
+        return camera
+
+    def capture(self, data: mujoco.MjData, camera: str, scene: mujoco.MjvScene | None = None) -> mujoco.MjvScene:
+        """The camera's view of the current state (a new scene unless one is given to fill)."""
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed")
+        scene = mujoco.MjvScene(self.model, maxgeom=self._max_geom) if scene is None else scene
+        mujoco.mjv_updateScene(
+            self.model, data, self._option, None, self._camera(camera), mujoco.mjtCatBit.mjCAT_ALL.value, scene
+        )
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError(f"the scene holds at most {scene.maxgeom} geoms and is full: geoms would be missing")
+        return scene
 
     def rgb(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        self.renderer.update_scene(data, camera=camera)
-        return self.renderer.render().copy()
+        return self.render_rgb(self.capture(data, camera, self._scene))
 
-    def depth(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        self.renderer.enable_depth_rendering()
-        try:
-            self.renderer.update_scene(data, camera=camera)
-            return self.renderer.render().astype(np.float32)
-        finally:
-            self.renderer.disable_depth_rendering()
+    def render_rgb(self, scene: mujoco.MjvScene) -> np.ndarray:
+        """The lit RGB image of a captured view, (H, W, 3) uint8."""
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed: render images before closing the simulation")
+        self._gl.make_current()
+        mujoco.mjr_render(self._rect, scene, self._context)
+        mujoco.mjr_readPixels(self._rgb, None, self._rect, self._context)
+        return self._rgb[::-1].copy()  # OpenGL's rows run bottom-up
 
-    def geom_ids(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        """Per-pixel MuJoCo geom id, -1 where no geom is seen."""
-        self.renderer.enable_segmentation_rendering()
+    def render_depth_and_segments(self, scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
+        """Depth (m along the optical axis, float32) and the scene-geom index + 1 of every pixel (0: none).
+
+        Index ``k + 1`` is ``scene.geoms[k]``'s segment; :meth:`segment_objects` maps them to MuJoCo objects.
+        """
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed")
+        flags = scene.flags.copy()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        self._gl.make_current()
         try:
-            self.renderer.update_scene(data, camera=camera)
-            seg = self.renderer.render()
+            mujoco.mjr_render(self._rect, scene, self._context)
+            mujoco.mjr_readPixels(self._rgb, self._depth, self._rect, self._context)
         finally:
-            self.renderer.disable_segmentation_rendering()
-        ids = seg[..., 0].astype(np.int32)
-        ids[seg[..., 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
-        return ids
+            np.copyto(scene.flags, flags)
+        # the depth buffer's [0, 1] (mjDEPTH_ZEROFAR) to metres, computed in float64 as MuJoCo's renderer does
+        z = self._depth[::-1].astype(np.float64)
+        zfar, znear = self._zfar, self._znear
+        if scene.camera[0].orthographic:
+            z = zfar - z * (zfar - znear)
+        else:
+            c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
+            d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
+            z += c
+            np.divide(d, z, out=z)
+        depth = z.astype(np.float32)
+        colours = self._rgb[::-1]
+        segments = colours[..., 0].astype(np.int32)
+        if scene.ngeom >= 255:  # segment ids beyond one byte
+            segments |= colours[..., 1].astype(np.int32) << 8
+            segments |= colours[..., 2].astype(np.int32) << 16
+        return depth, segments
+
+    @staticmethod
+    def segment_objects(scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
+        """(object id, object type) of every segment index of ``render_depth_and_segments`` (-1: none)."""
+        table = np.full((scene.ngeom + 1, 2), -1, dtype=np.int32)
+        for geom in scene.geoms[: scene.ngeom]:
+            if geom.segid != -1:
+                table[geom.segid + 1] = (geom.objid, geom.objtype)
+        return table[:, 0], table[:, 1]
 
     def close(self) -> None:
-        self.renderer.close()
+        if self._gl is not None:
+            self._gl.make_current()
+            self._context.free()
+            self._gl.free()
+            self._gl = None
 
 
 def noisy_depth(

@@ -6,7 +6,9 @@ it talks to the ``hermesbot_sim`` LeRobot robot, which wraps it behind the commo
 
 from __future__ import annotations
 
+import bisect
 import math
+from collections.abc import Callable
 
 import mujoco
 import numpy as np
@@ -80,8 +82,10 @@ class HermesBotSimulation:
                 parent = m.body_parentid[parent]
             if parent in robot_bodies:
                 robot_bodies.add(b)
-        self._robot_geom = np.isin(m.geom_bodyid, sorted(robot_bodies))
-        self._world_geom = np.array([n.startswith(("wall_", "furniture_", "person_")) for n in names])
+        robot_geom = np.isin(m.geom_bodyid, sorted(robot_bodies))
+        world_geom = np.array([n.startswith(("wall_", "furniture_", "person_")) for n in names])
+        # contact pair (geom a, geom b) -> the base or the arm touches a wall, furniture or a person
+        self._robot_hits_world = np.outer(robot_geom, world_geom) | np.outer(world_geom, robot_geom)
         self.geom_instance = np.zeros(m.ngeom + 1, dtype=np.int32)
         for i in range(len(self.world.objects)):
             self.geom_instance[name(m, mujoco.mjtObj.mjOBJ_GEOM, f"object_{i}")] = i + 1
@@ -97,11 +101,11 @@ class HermesBotSimulation:
                 self.data.qpos[self._arm_qpos[joint]] = math.radians(deg)
         self.rng = np.random.default_rng(self.seed)
         self._wheel_scale = 1.0 + self.rng.normal(0.0, self.params.odometry_wheel_scale_error_std, size=2)
-        self._cmd = np.zeros(2)  # target (v, w)
+        self._cmd = (0.0, 0.0)  # target (v, w)
         self._cmd_time = -math.inf
-        self._vel = np.zeros(2)  # ramped (v, w) sent to the servos
-        self._odom = np.zeros(3)
-        self._walked = np.zeros(len(self.world.people))  # metres each person has walked
+        self._vel = (0.0, 0.0)  # ramped (v, w) sent to the servos
+        self._odom = (0.0, 0.0, 0.0)
+        self._walked = [0.0] * len(self.world.people)  # metres each person has walked
         self.collision_steps = 0
         self._measured_velocity = (0.0, 0.0)
         self.set_arm_targets(STOW_POSE_DEG)
@@ -110,7 +114,7 @@ class HermesBotSimulation:
         self._nav_seq = 0
         self.last_nav_instances: np.ndarray | None = None
         self.step(self.params.settle_time_s)
-        self._odom[:] = 0.0
+        self._odom = (0.0, 0.0, 0.0)
         self.collision_steps = 0
         self.time_offset_s = self.data.time
 
@@ -122,12 +126,13 @@ class HermesBotSimulation:
 
     def step(self, duration_s: float) -> None:
         steps = max(1, int(round(duration_s / self.model.opt.timestep))) if duration_s > 0 else 0
+        model, data = self.model, self.data
         for _ in range(steps):
             self._base_control()
             self._move_people()
-            mujoco.mj_step(self.model, self.data)
+            mujoco.mj_step(model, data)
             self._integrate_odometry()
-            if self.data.ncon:
+            if data.ncon:
                 self._count_collisions()
 
     # ----- base -----------------------------------------------------------------------------------
@@ -135,61 +140,70 @@ class HermesBotSimulation:
         p = self.params
         if not (math.isfinite(v_mps) and math.isfinite(w_radps)):
             raise ValueError(f"base velocity must be finite, got v={v_mps}, w={w_radps}")
-        self._cmd[:] = (
-            np.clip(v_mps, -p.max_linear_speed_mps, p.max_linear_speed_mps),
-            np.clip(w_radps, -p.max_angular_speed_radps, p.max_angular_speed_radps),
+        self._cmd = (
+            float(np.clip(v_mps, -p.max_linear_speed_mps, p.max_linear_speed_mps)),
+            float(np.clip(w_radps, -p.max_angular_speed_radps, p.max_angular_speed_radps)),
         )
         self._cmd_time = self.data.time
 
     def stop_base(self) -> None:
-        self._cmd[:] = 0.0
+        self._cmd = (0.0, 0.0)
         self._cmd_time = self.data.time
 
     @property
     def base_command(self) -> np.ndarray:
         """The (v, w) the base is currently driven with, after limits and the watchdog."""
-        return self._vel.copy()
+        return np.array(self._vel)
 
     @property
     def measured_base_velocity(self) -> tuple[float, float]:
         """(v m/s, w rad/s) as the wheel encoders measure it."""
         return self._measured_velocity
 
+    # The parts of a physics step run 500 times a simulated second: scalar arithmetic on Python floats
+    # (the same IEEE operations in the same order as the vector form, without NumPy's per-call cost).
     def _base_control(self) -> None:
         p = self.params
         dt = self.model.opt.timestep
-        target = self._cmd if self.data.time - self._cmd_time <= p.base_command_timeout_s else np.zeros(2)
-        step = np.array([p.max_linear_accel_mps2, p.max_angular_accel_radps2]) * dt
-        self._vel += np.clip(target - self._vel, -step, step)
-        yaw = self.data.qpos[self._qpos_base[2]]
-        ctrl = self.data.ctrl
-        ctrl[self._act["base_x"]] = self._vel[0] * math.cos(yaw)
-        ctrl[self._act["base_y"]] = self._vel[0] * math.sin(yaw)
-        ctrl[self._act["base_yaw"]] = self._vel[1]
+        data = self.data
+        tv, tw = self._cmd if data.time - self._cmd_time <= p.base_command_timeout_s else (0.0, 0.0)
+        v, w = self._vel
+        dv, dw = p.max_linear_accel_mps2 * dt, p.max_angular_accel_radps2 * dt
+        v += min(max(tv - v, -dv), dv)
+        w += min(max(tw - w, -dw), dw)
+        self._vel = (v, w)
+        yaw = data.qpos[self._qpos_base[2]]
+        ctrl = data.ctrl
+        ctrl[self._act["base_x"]] = v * math.cos(yaw)
+        ctrl[self._act["base_y"]] = v * math.sin(yaw)
+        ctrl[self._act["base_yaw"]] = w
 
     def _integrate_odometry(self) -> None:
         """Wheel odometry: the wheels' speeds from the base's real motion, with the encoder's errors."""
         g = self.geometry
         qv = self.data.qvel
-        yaw = self.data.qpos[self._qpos_base[2]]
-        v = qv[self._qvel_base[0]] * math.cos(yaw) + qv[self._qvel_base[1]] * math.sin(yaw)
-        w = qv[self._qvel_base[2]]
-        wheels = np.array([v - w * g.track_m / 2, v + w * g.track_m / 2]) / g.wheel_radius_m  # left, right
-        if np.any(wheels != 0.0):
-            wheels = wheels * self._wheel_scale + self.rng.normal(
-                0.0, self.params.odometry_wheel_speed_noise_std_radps, 2
-            )
-        v_m = g.wheel_radius_m * (wheels[0] + wheels[1]) / 2
-        w_m = g.wheel_radius_m * (wheels[1] - wheels[0]) / g.track_m
+        yaw = float(self.data.qpos[self._qpos_base[2]])
+        ax, ay, ayaw = self._qvel_base
+        v = float(qv[ax]) * math.cos(yaw) + float(qv[ay]) * math.sin(yaw)
+        w = float(qv[ayaw])
+        left = (v - w * g.track_m / 2) / g.wheel_radius_m
+        right = (v + w * g.track_m / 2) / g.wheel_radius_m
+        if left != 0.0 or right != 0.0:
+            noise = self.rng.normal(0.0, self.params.odometry_wheel_speed_noise_std_radps, 2)
+            left = left * self._wheel_scale[0] + noise[0]
+            right = right * self._wheel_scale[1] + noise[1]
+        v_m = float(g.wheel_radius_m * (left + right) / 2)
+        w_m = float(g.wheel_radius_m * (right - left) / g.track_m)
         self._measured_velocity = (v_m, w_m)
         dt = self.model.opt.timestep
-        mid = self._odom[2] + w_m * dt / 2
-        self._odom += (v_m * math.cos(mid) * dt, v_m * math.sin(mid) * dt, w_m * dt)
-        self._odom[2] = angle_wrap(self._odom[2])
+        x, y, heading = self._odom
+        mid = heading + w_m * dt / 2
+        self._odom = (x + v_m * math.cos(mid) * dt, y + v_m * math.sin(mid) * dt, angle_wrap(heading + w_m * dt))
 
     def odometry_pose(self) -> Pose2D:
         """Wheel odometry in the odometry frame (its origin is the pose at the end of the reset)."""
-        return Pose2D(float(self._odom[0]), float(self._odom[1]), float(self._odom[2]), self.time_s)
+        x, y, yaw = self._odom
+        return Pose2D(x, y, yaw, self.time_s)
 
     def true_pose(self) -> Pose2D:
         """The base's true pose in the world frame (for the simulator and the evaluation only)."""
@@ -247,25 +261,29 @@ class HermesBotSimulation:
     def _count_collisions(self) -> None:
         """Physics steps in which the base or the arm touched a wall, furniture or a person."""
         pairs = self.data.contact.geom[: self.data.ncon]
-        robot = self._robot_geom[pairs]
-        world = self._world_geom[pairs]
-        if np.any((robot[:, 0] & world[:, 1]) | (robot[:, 1] & world[:, 0])):
+        if self._robot_hits_world[pairs[:, 0], pairs[:, 1]].any():
             self.collision_steps += 1
 
     def _move_people(self) -> None:
         """Each person walks on unless the robot's base is within its stop distance of the way ahead."""
+        if not self._ways:
+            return
         dt = self.model.opt.timestep
-        base = np.array([self.data.qpos[self._qpos_base[0]], self.data.qpos[self._qpos_base[1]]])
+        qpos, mocap_pos = self.data.qpos, self.data.mocap_pos
+        bx, by = float(qpos[self._qpos_base[0]]), float(qpos[self._qpos_base[1]])
+        reach = PERSON_RADIUS_M + ROBOT_RADIUS_M
         for k, (person, mocap, way) in enumerate(zip(self.world.people, self._person_mocap, self._ways, strict=True)):
             walked = self._walked[k]
-            reach = PERSON_RADIUS_M + ROBOT_RADIUS_M
-            near = np.hypot(*(self.data.mocap_pos[mocap][:2] - base)) < person.stop_distance_m + reach
-            if person.stop_distance_m > 0 and near:  # the way ahead is no farther than the stop distance
-                ahead = (way(walked + f * person.stop_distance_m) for f in (0.5, 1.0))
-                if min(np.hypot(*(a[:2] - base)) for a in ahead) < reach:
-                    continue  # the robot is in the way: stand
-            self._walked[k] = walked + person.speed_mps * dt
-            self.data.mocap_pos[mocap] = way(self._walked[k])
+            stop = person.stop_distance_m
+            if stop > 0:
+                px, py = float(mocap_pos[mocap, 0]), float(mocap_pos[mocap, 1])
+                if np.hypot(px - bx, py - by) < stop + reach:  # the way ahead is no farther than the stop distance
+                    ahead = (way(walked + f * stop) for f in (0.5, 1.0))
+                    if min(np.hypot(ax - bx, ay - by) for ax, ay in ahead) < reach:
+                        continue  # the robot is in the way: stand
+            walked += person.speed_mps * dt
+            self._walked[k] = walked
+            mocap_pos[mocap] = (*way(walked), 0.0)
 
     # ----- sensors --------------------------------------------------------------------------------
     def lidar_to_base(self) -> np.ndarray:
@@ -301,13 +319,28 @@ class HermesBotSimulation:
         return out
 
     def nav_frame(self) -> CameraFrame:
-        """Navigation RGB-D frame; the per-pixel object instances go to ``last_nav_instances``."""
+        """Navigation RGB-D frame; the per-pixel object instances go to ``last_nav_instances``.
+
+        Depth and instances come from one segmentation pass; the RGB image is rendered when the frame's
+        ``rgb`` is first read, from the view captured now (the same picture, read before or after the
+        simulation steps on), so a consumer that reads only depth and instances never pays for it.
+        """
         r = self.renderer
-        rgb = r.rgb(self.data, "nav")
-        depth = noisy_depth(r.depth(self.data, "nav"), self.rng, noise_at_1m_m=self.params.depth_noise_at_1m_m)
-        self.last_nav_instances = self.geom_instance[r.geom_ids(self.data, "nav")]
+        view = r.capture(self.data, "nav")
+        depth, segments = r.render_depth_and_segments(view)
+        depth = noisy_depth(depth, self.rng, noise_at_1m_m=self.params.depth_noise_at_1m_m)
+        objects, kinds = r.segment_objects(view)
+        labels = np.where(kinds == int(mujoco.mjtObj.mjOBJ_GEOM), self.geom_instance[objects], 0)
+        self.last_nav_instances = labels[segments]
         self._nav_seq += 1
-        return CameraFrame(rgb, depth, nav_camera_intrinsics(), self.camera_to_base("nav"), self.time_s, self._nav_seq)
+        return LazyRgbFrame(
+            lambda: r.render_rgb(view),
+            depth,
+            nav_camera_intrinsics(),
+            self.camera_to_base("nav"),
+            self.time_s,
+            self._nav_seq,
+        )
 
     @property
     def nav_seq(self) -> int:
@@ -323,24 +356,60 @@ class HermesBotSimulation:
             self._renderer = None
 
 
+class LazyRgbFrame(CameraFrame):
+    """A :class:`CameraFrame` whose RGB image is rendered on first read (then kept).
+
+    ``rgb`` is given as an image or as a function that renders it. Copies and pickles are plain
+    ``CameraFrame`` objects with the image rendered.
+    """
+
+    def __init__(
+        self,
+        rgb: np.ndarray | Callable[[], np.ndarray],
+        depth_m: np.ndarray,
+        intrinsics: np.ndarray,
+        camera_to_base: np.ndarray,
+        stamp_s: float,
+        seq: int = 0,
+    ):
+        rendered = rgb if isinstance(rgb, np.ndarray) else None
+        fields = {"_rgb": rendered, "_render_rgb": None if rendered is not None else rgb, "depth_m": depth_m}
+        fields.update(intrinsics=intrinsics, camera_to_base=camera_to_base, stamp_s=stamp_s, seq=seq)
+        for name, value in fields.items():
+            object.__setattr__(self, name, value)  # a frozen dataclass's fields
+
+    @property
+    def rgb(self) -> np.ndarray:
+        if self._rgb is None:
+            object.__setattr__(self, "_rgb", self._render_rgb())
+            object.__setattr__(self, "_render_rgb", None)
+        return self._rgb
+
+    def __reduce__(self):
+        return CameraFrame, (self.rgb, self.depth_m, self.intrinsics, self.camera_to_base, self.stamp_s, self.seq)
+
+
 class _PingPong:
-    """A person's way: the position after walking some metres along the waypoints, back and forth (the
-    segment lengths are computed once; people move at every physics step)."""
+    """A person's way: the position (x, y) after walking some metres along the waypoints, back and forth
+    (the segment lengths are computed once; people move at every physics step)."""
 
     def __init__(self, waypoints):
-        self.points = np.asarray(waypoints, dtype=float)
-        self.segments = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
-        self.ends = np.cumsum(self.segments)
-        self.starts = np.concatenate([[0.0], self.ends])
-        self.total = float(self.segments.sum())
+        points = np.asarray(waypoints, dtype=float)
+        segments = np.linalg.norm(np.diff(points, axis=0), axis=1)
+        self.points = [tuple(float(c) for c in p) for p in points]
+        self.segments = segments.tolist()
+        self.ends = np.cumsum(segments).tolist()
+        self.starts = [0.0, *self.ends]
+        self.total = float(segments.sum())
 
-    def __call__(self, walked_m: float) -> np.ndarray:
+    def __call__(self, walked_m: float) -> tuple[float, float]:
         pts = self.points
         if self.total <= 0:
-            return np.array([*pts[0], 0.0])
+            return pts[0]
         s = walked_m % (2 * self.total)
         s = s if s <= self.total else 2 * self.total - s
-        k = min(int(np.searchsorted(self.ends, s, side="right")), len(self.segments) - 1)
+        k = min(bisect.bisect_right(self.ends, s), len(self.segments) - 1)
         seg = self.segments[k]
-        xy = pts[k] + (pts[k + 1] - pts[k]) * ((s - self.starts[k]) / seg if seg > 0 else 0.0)
-        return np.array([xy[0], xy[1], 0.0])
+        fraction = (s - self.starts[k]) / seg if seg > 0 else 0.0
+        (x0, y0), (x1, y1) = pts[k], pts[k + 1]
+        return x0 + (x1 - x0) * fraction, y0 + (y1 - y0) * fraction

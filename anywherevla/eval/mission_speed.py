@@ -14,7 +14,7 @@ detection) is timed apart as well.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -29,6 +29,7 @@ class MissionSpeed:
     seed: int
     simulated_s: float
     wall_s: float  # robot side and simulator together
+    cpu_s: float  # the process's CPU time over the same loop (all its threads): the work, without waiting for a core
     simulator_wall_s: float  # physics, LiDAR, cameras and the simulated detector
     control_cycles: int
     camera_frames: int
@@ -39,6 +40,11 @@ class MissionSpeed:
         return self.simulated_s / self.wall_s if self.wall_s > 0 else float("inf")
 
     @property
+    def cpu_real_time_factor(self) -> float:
+        """Simulated seconds per CPU second: the real-time factor of a core this process has to itself."""
+        return self.simulated_s / self.cpu_s if self.cpu_s > 0 else float("inf")
+
+    @property
     def robot_side_wall_s(self) -> float:
         return self.wall_s - self.simulator_wall_s
 
@@ -46,6 +52,7 @@ class MissionSpeed:
         return {
             **asdict(self),
             "real_time_factor": round(self.real_time_factor, 3),
+            "cpu_real_time_factor": round(self.cpu_real_time_factor, 3),
             "robot_side_wall_s": round(self.robot_side_wall_s, 3),
         }
 
@@ -55,8 +62,13 @@ def mission_real_time_factor(
     simulated_s: float = 30.0,
     seed: int = 0,
     instruction: str = DEFAULT_INSTRUCTION,
+    initial_turn: bool = True,
 ) -> MissionSpeed:
     """Run the mission's exploration loop for ``simulated_s`` seconds of the robot's clock and time it.
+
+    The explorer checks its timeout between navigation steps, so a run lasts up to about a second longer
+    (``simulated_s`` of the result is what ran). It first turns once in place (about 10.5 simulated s,
+    whatever ``simulated_s``); ``initial_turn=False`` goes to the frontier goals at once, for short runs.
 
     Runs on the threads and cores the caller allows (wrap it in ``anywherevla.eval.bench.one_core`` or
     run the process under ``taskset -c 0`` for the one-core figure). The session is built and the camera's
@@ -66,9 +78,12 @@ def mission_real_time_factor(
         raise ValueError(f"simulated_s must be > 0 simulated seconds, got {simulated_s}")
     from anywherevla.eval.bench import simulator_stopwatch
     from anywherevla.eval.episode import open_session
+    from anywherevla.mission.mission import MissionConfig
     from anywherevla.task.parser import parse_instruction
 
-    session = open_session(world, seed=seed)
+    config = MissionConfig()
+    config.explorer = replace(config.explorer, initial_turn=initial_turn)
+    session = open_session(world, seed=seed, config=config)
     try:
         sim = session.robot.simulation
         mission = session.mission
@@ -84,11 +99,11 @@ def mission_real_time_factor(
             cycles += 1
 
         mission.mapper.listeners.append(count)
-        start_s, wall = sim.time_s, time.perf_counter()
+        start_s, wall, cpu = sim.time_s, time.perf_counter(), time.process_time()
         try:
             mission.explorer.explore(target_class=None, radius_m=session.radius_m, timeout_s=simulated_s)
         finally:
-            wall = time.perf_counter() - wall
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             watch.restore()
             mission.mapper.listeners.remove(count)
         return MissionSpeed(
@@ -96,6 +111,7 @@ def mission_real_time_factor(
             seed=seed,
             simulated_s=round(sim.time_s - start_s, 3),
             wall_s=wall,
+            cpu_s=cpu,
             simulator_wall_s=watch.total_s,
             control_cycles=cycles,
             camera_frames=mission.mapper.stats["camera_frames"] - frames_before,
@@ -121,6 +137,7 @@ def mission_speed(
     with one_core(pin_one_core):
         runs = [mission_real_time_factor(world, simulated_s, seed) for _ in range(repetitions)]
     factors = np.array([r.real_time_factor for r in runs])
+    cpu_factors = np.array([r.cpu_real_time_factor for r in runs])
     per_sim_s = np.array([[r.robot_side_wall_s, r.simulator_wall_s] for r in runs]) / np.array(
         [[r.simulated_s] for r in runs]
     )
@@ -131,6 +148,8 @@ def mission_speed(
         "real_time_factor_median": round(float(np.median(factors)), 3),
         # the slow end: the factor that 95 % of the runs reach
         "real_time_factor_p95": round(float(np.percentile(factors, 5)), 3),
+        "cpu_real_time_factor_median": round(float(np.median(cpu_factors)), 3),
+        "cpu_real_time_factor_p95": round(float(np.percentile(cpu_factors, 5)), 3),
         "robot_side_ms_per_sim_s": round(float(np.median(per_sim_s[:, 0])) * 1000.0, 1),
         "simulator_ms_per_sim_s": round(float(np.median(per_sim_s[:, 1])) * 1000.0, 1),
         "runs": [r.to_dict() for r in runs],

@@ -335,7 +335,8 @@ class SimulatedDetector:
         n = len(self._classes)
         visible_px = np.bincount(instances.ravel(), minlength=n + 1)[1 : n + 1]
         boxes = np.zeros((n, 4))
-        for k, sl in enumerate(ndimage.find_objects(instances, max_label=n)):
+        seen = ndimage.find_objects(instances, max_label=n) if visible_px.any() else ()
+        for k, sl in enumerate(seen):
             if sl is not None:
                 boxes[k] = (sl[1].start, sl[0].start, sl[1].stop, sl[0].stop)
         distance, expected = self._expected_pixels()

@@ -35,19 +35,17 @@ class GeometrySet:
 
     def __init__(self, model: mujoco.MjModel, geom_ids: np.ndarray):
         self.geom_ids = np.asarray(geom_ids, dtype=np.int32)
-        verts, tris, owner_v, owner_t = [], [], [], []
+        verts, tris, owner_v = [], [], []
         offset = 0
         for k, gid in enumerate(self.geom_ids):
             v, t = _primitive_mesh(int(model.geom_type[gid]), model.geom_size[gid])
             verts.append(v)
             tris.append(t + offset)
             owner_v.append(np.full(len(v), k))
-            owner_t.append(np.full(len(t), gid))
             offset += len(v)
         self.local_vertices = np.concatenate(verts) if verts else np.zeros((0, 3))
         self.triangles = np.concatenate(tris) if tris else np.zeros((0, 3), np.int32)
         self.vertex_owner = np.concatenate(owner_v) if owner_v else np.zeros(0, np.int64)
-        self.triangle_geom = np.concatenate(owner_t) if owner_t else np.zeros(0, np.int32)
 
     def world_vertices(self, data: mujoco.MjData) -> np.ndarray:
         rot = data.geom_xmat[self.geom_ids].reshape(-1, 3, 3)[self.vertex_owner]
@@ -98,31 +96,21 @@ class LidarSimulator:
             -1, 3
         )
 
-    def scan(
-        self, data: mujoco.MjData, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Points in the LiDAR frame, their ring, azimuth (deg) and the MuJoCo geom each one hit."""
+    def scan(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points in the LiDAR frame (float32), their ring and azimuth (deg)."""
         origin = data.site_xpos[self.site_id]
         rot = data.site_xmat[self.site_id].reshape(3, 3)
-        dirs_world = self.directions @ rot.T
-        rays = np.concatenate([np.broadcast_to(origin, dirs_world.shape), dirs_world], axis=1).astype(np.float32)
+        rays = np.empty((len(self.directions), 6), dtype=np.float32)
+        rays[:, :3] = origin
+        rays[:, 3:] = self.directions @ rot.T
         rays_t = o3d.core.Tensor(rays)
-        hit_static = self._static_scene.cast_rays(rays_t)
-        t = hit_static["t_hit"].numpy()
-        prim = hit_static["primitive_ids"].numpy()
-        geom = np.full(len(t), -1, dtype=np.int32)
-        ok = np.isfinite(t)
-        geom[ok] = self.static.triangle_geom[prim[ok]]
+        t = self._static_scene.cast_rays(rays_t)["t_hit"].numpy()
         if len(self.dynamic.triangles):
-            hit_dyn = self.dynamic.scene(data).cast_rays(rays_t)
-            t_dyn = hit_dyn["t_hit"].numpy()
-            closer = t_dyn < t
-            t = np.where(closer, t_dyn, t)
-            geom[closer] = self.dynamic.triangle_geom[hit_dyn["primitive_ids"].numpy()[closer]]
-        t = t + rng.normal(0.0, self.spec.range_noise_std_m, size=t.shape).astype(np.float32)
+            np.minimum(t, self.dynamic.scene(data).cast_rays(rays_t)["t_hit"].numpy(), out=t)
+        t += rng.normal(0.0, self.spec.range_noise_std_m, size=t.shape).astype(np.float32)
         valid = np.isfinite(t) & (t >= self.spec.min_range_m) & (t <= self.spec.max_range_m)
         points = (self.directions[valid] * t[valid, None]).astype(np.float32)
-        return points, self.ring[valid], self.azimuth_deg[valid], geom[valid]
+        return points, self.ring[valid], self.azimuth_deg[valid]
 
 
 class CameraRenderer:
@@ -253,12 +241,22 @@ def noisy_depth(
     max_m: float = 10.0,
     noise_at_1m_m: float = 0.004,
 ) -> np.ndarray:
-    """D435-like depth: error growing with the square of the distance, 1 mm steps, 0 outside the range."""
-    sigma = 0.001 + noise_at_1m_m * depth_m**2
-    noisy = depth_m + rng.normal(size=depth_m.shape).astype(np.float32) * sigma
-    noisy = np.round(noisy * 1000.0) / 1000.0
+    """D435-like depth (float32 m): error growing with the square of the distance, 1 mm steps, 0 outside the range.
+
+    One standard normal draw per pixel, in pixel order (the generator's stream is the same whatever the depth).
+    """
+    depth_m = np.asarray(depth_m, dtype=np.float32)
+    sigma = np.square(depth_m)
+    sigma *= noise_at_1m_m
+    sigma += 0.001
+    noisy = rng.standard_normal(size=depth_m.shape).astype(np.float32)
+    noisy *= sigma
+    noisy += depth_m
+    noisy *= 1000.0
+    np.round(noisy, out=noisy)  # 1 mm steps
+    noisy /= 1000.0
     noisy[(depth_m < min_m) | (depth_m > max_m)] = 0.0
-    return noisy.astype(np.float32)
+    return noisy
 
 
 def mujoco_camera_to_optical(rot: np.ndarray) -> np.ndarray:

@@ -297,9 +297,8 @@ class HermesBotSimulation:
         seq = int(math.floor(self.time_s / period + 1e-9))
         if self._scan_cache is not None and self._scan_cache[0] == seq:
             return self._scan_cache[1]
-        points, ring, azimuth, geom = self.lidar.scan(self.data, self.rng)
+        points, ring, azimuth = self.lidar.scan(self.data, self.rng)
         scan = LidarScan(points, ring, azimuth, seq * period, self.lidar_to_base(), seq)
-        self.last_scan_geoms = geom
         self._scan_cache = (seq, scan)
         return scan
 

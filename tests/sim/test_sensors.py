@@ -84,3 +84,41 @@ def test_instance_ids_mark_visible_objects():
     green = frame.rgb[mask].astype(int)
     assert np.mean(green[:, 1] > green[:, 0] + 40) > 0.8  # the pixels of instance 1 are the green bottle
     sim.close()
+
+
+def test_nav_frame_rgb_is_the_picture_of_its_moment_even_when_read_later():
+    sim = HermesBotSimulation(parse_world(one_room_world()))
+    now = sim.render("nav")
+    frame = sim.nav_frame()
+    for _ in range(5):
+        sim.set_base_velocity(0.3, 0.6)
+        sim.step(0.1)
+    later = sim.render("nav")
+    assert not np.array_equal(later, now)  # the view has moved on
+    assert np.array_equal(frame.rgb, now)
+    assert frame.rgb is frame.rgb  # rendered once
+    sim.close()
+
+
+def test_nav_frame_depth_and_instances_need_no_rgb_and_frames_pickle_with_their_image(monkeypatch):
+    import pickle
+
+    from anywherevla.robots.interface import CameraFrame
+    from anywherevla.sim.detector import SimulatedDetector
+
+    sim = HermesBotSimulation(parse_world(one_room_world()))
+    rendered = []
+    render_rgb = sim.renderer.render_rgb
+    monkeypatch.setattr(sim.renderer, "render_rgb", lambda view: rendered.append(view) or render_rgb(view))
+    frame = sim.nav_frame()
+    SimulatedDetector(sim).detect_frame(frame, ["bottle"])
+    assert frame.depth_m.shape == sim.last_nav_instances.shape == (480, 640)
+    assert rendered == []  # neither the frame nor the detector read the RGB image
+    copy = pickle.loads(pickle.dumps(frame))
+    assert len(rendered) == 1 and type(copy) is CameraFrame
+    assert np.array_equal(copy.rgb, frame.rgb) and np.array_equal(copy.depth_m, frame.depth_m)
+    assert copy.seq == frame.seq and copy.stamp_s == frame.stamp_s
+    unread = sim.nav_frame()
+    sim.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        unread.rgb  # noqa: B018 - the renderer is gone

@@ -9,8 +9,10 @@ import argparse
 import json
 import os
 import sys
+from pathlib import Path
 
 EXIT_OK, EXIT_NOT_ACHIEVED, EXIT_BAD_INPUT = 0, 1, 2
+EXAMPLE_INSTRUCTION = "Pick up the bottle and place it in the blue box. And bring the bottle to me."
 
 
 class _Parser(argparse.ArgumentParser):
@@ -19,13 +21,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="anywherevla", description="Language-conditioned exploration and mobile manipulation.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
+# ----- the subcommands' arguments --------------------------------------------------------------------------
+def _add_worlds(sub) -> None:
     worlds = sub.add_parser("worlds", help="list the built-in simulated worlds")
     worlds.add_argument("--json", action="store_true", help="machine-readable output")
 
+
+def _add_tour(sub) -> None:
     tour = sub.add_parser("tour", help="drive the simulated robot through every room and draw what it saw")
     tour.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
     tour.add_argument("--seed", type=int, default=None, help="randomise object placement with this seed")
@@ -33,41 +35,111 @@ def build_parser() -> argparse.ArgumentParser:
     tour.add_argument("--max-sim-time", type=float, default=300.0, help="stop after this many simulated seconds")
     tour.add_argument("--quiet", action="store_true", help="no progress bar")
 
-    parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
-    parse.add_argument(
-        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
-    )
-    parse.add_argument("--world", default=None, help="also understand this world's room names (name or world file)")
 
-    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it")
-    run.add_argument(
-        "instruction", help='e.g. "Pick up the bottle and place it in the blue box. And bring the bottle to me."'
+def _add_parse(sub) -> None:
+    parse = sub.add_parser("parse", help="read an instruction and print its task graph as JSON")
+    parse.add_argument("instruction", help=f"e.g. {EXAMPLE_INSTRUCTION!r}")
+    parse.add_argument(
+        "--world",
+        default=None,
+        help="read it for this simulated world (name or world file): its rooms, furniture and object classes",
     )
-    run.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    parse.add_argument(
+        "--open-vocabulary",
+        action="store_true",
+        help="the robot's open-vocabulary detector (OWLv2, Grounding DINO): any noun is an object to look for",
+    )
+
+
+def _add_config(sub) -> None:
+    config = sub.add_parser(
+        "config", help="print every setting as YAML (the defaults, or a file's); `run --config` reads it back"
+    )
+    _add_config_argument(config)
+
+
+def _add_config_argument(parser) -> None:
+    parser.add_argument(
+        "--config", default=None, metavar="FILE", help="YAML settings (`anywherevla config` prints them all)"
+    )
+
+
+def _add_policy_arguments(parser) -> None:
+    parser.add_argument(
+        "--policy",
+        default=None,
+        help="'scripted' or a LeRobot checkpoint folder, e.g. SmolVLA (default: the config's policy.path)",
+    )
+    parser.add_argument("--pose-source", default=None, help="localisation (default: the config's localization.source)")
+    _add_config_argument(parser)
+
+
+def _add_run(sub) -> None:
+    run = sub.add_parser("run", help="carry out an instruction on the simulated robot and judge it, or on the robot")
+    run.add_argument(
+        "instruction",
+        nargs="?",
+        help=f"e.g. {EXAMPLE_INSTRUCTION!r}; on the robot, none: commands are read one after another from the terminal",
+    )
+    from anywherevla.mission.deploy import add_robot_arguments
+
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    add_robot_arguments(run, where)
     run.add_argument("--seed", type=int, default=0, help="object placement and noise seed (default: 0)")
     run.add_argument(
-        "--radius", type=_positive_float, default=5.0, help="exploration radius R_e in metres (default: 5)"
+        "--radius",
+        type=_positive_float,
+        default=None,
+        help="exploration radius R_e in metres (default: the config's mission.explorer.frontier.exploration_radius_m)",
     )
-    run.add_argument(
-        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
-    )
+    _add_policy_arguments(run)
     run.add_argument("--out", default="outputs/run", help="output folder for report.json and map.png")
-    run.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
     run.add_argument("--quiet", action="store_true", help="no live progress, only the report")
+
+
+def _add_bench(sub) -> None:
     bench = sub.add_parser("bench", help="time every module on one core, beside the paper's figures")
     bench.add_argument("--out", default="outputs/bench.json", help="JSON report (default: outputs/bench.json)")
     bench.add_argument("--repetitions", type=int, default=30, help="samples per module (default: 30)")
     bench.add_argument("--quick", action="store_true", help="a short mission loop (3 simulated s, not 30)")
 
+
+def _add_eval(sub) -> None:
+    from anywherevla.eval.executors import EXECUTORS
+    from anywherevla.eval.plan import DEFAULT_PLACEMENT
+    from anywherevla.sim.randomizer import PLACEMENTS
+
     ev = sub.add_parser("eval", help="seeded episodes per exploration radius, success by module, time against radius")
     ev.add_argument("--episodes", type=int, default=50, help="episodes per radius (default: 50)")
     ev.add_argument("--radii", default="2.5,5,7.5,10", help="exploration radii R_e in metres (default: 2.5,5,7.5,10)")
     ev.add_argument("--world", default="apartment", help="built-in world name or world file (default: apartment)")
+    _add_policy_arguments(ev)
     ev.add_argument(
-        "--policy", default="scripted", help="'scripted' (default) or a LeRobot checkpoint folder (e.g. SmolVLA)"
+        "--workers",
+        type=int,
+        default=None,
+        help="episodes in flight at once (default: 1 local process; on Ray, the cluster's CPUs)",
     )
-    ev.add_argument("--pose-source", default="kiss_icp+wheel", help="localisation (default: kiss_icp+wheel)")
-    ev.add_argument("--workers", type=int, default=1, help="episodes run in parallel processes (default: 1)")
+    ev.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default=EXECUTORS[0],
+        help="where episodes run: local processes, or tasks on a Ray cluster (default: local)",
+    )
+    ev.add_argument(
+        "--address",
+        default=None,
+        help="the Ray cluster's address, HOST:PORT or ray://HOST:PORT (default: the one started on this machine, "
+        "else a new local one)",
+    )
+    ev.add_argument(
+        "--placement",
+        choices=PLACEMENTS,
+        default=DEFAULT_PLACEMENT,
+        help="where a seed puts the command's target: on a surface within the arm's reach, as in the paper's "
+        f"trials, or on any support surface (default: {DEFAULT_PLACEMENT})",
+    )
     ev.add_argument("--seed", type=int, default=0, help="episode i at every radius uses seed SEED+i (default: 0)")
     ev.add_argument("--out", default="outputs/eval", help="output folder; a folder with episodes.jsonl is resumed")
     ev.add_argument(
@@ -75,9 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ev.add_argument("--maps", action="store_true", help="also write each episode's report.json and map.png")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    return parser
 
 
+# ----- the subcommands --------------------------------------------------------------------------------------
 def _cmd_worlds(args) -> int:
     from anywherevla.sim.world import builtin_worlds, load_world
 
@@ -118,18 +190,39 @@ def _cmd_tour(args) -> int:
     return EXIT_OK
 
 
-def _cmd_parse(args) -> int:
-    from anywherevla.task import TaskParseError, parse_instruction
+def _parse(instruction: str, world=None, open_vocabulary: bool = False):
+    """The instruction's task graph, or None after printing why it is not one (exit 2).
 
-    rooms = ()
+    In a simulated world the detector finds the world's objects only, so a task naming another class is
+    refused with the classes the world has; ``open_vocabulary``: the robot's detector, which looks for any noun.
+    Without either: the vocabulary's built-in classes."""
+    from anywherevla.task import TaskParseError, parse_instruction, require_object_classes
+
+    rooms = [] if world is None else [room.name for room in world.rooms]
+    furniture = [] if world is None else [f.name for f in world.furniture]
+    try:
+        graph = parse_instruction(
+            instruction,
+            room_names=rooms,
+            furniture_names=furniture,
+            open_vocabulary=open_vocabulary or world is not None,
+        )
+        if world is not None and not open_vocabulary:
+            require_object_classes(graph, [obj.cls for obj in world.objects])
+    except TaskParseError as err:
+        print(f"anywherevla: {err}", file=sys.stderr)
+        return None
+    return graph
+
+
+def _cmd_parse(args) -> int:
+    world = None
     if args.world is not None:
         from anywherevla.sim.world import load_world
 
-        rooms = [room.name for room in load_world(args.world).rooms]
-    try:
-        graph = parse_instruction(args.instruction, room_names=rooms)
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
+        world = load_world(args.world)
+    graph = _parse(args.instruction, world, args.open_vocabulary)
+    if graph is None:
         return EXIT_BAD_INPUT
     print(graph.to_json())
     return EXIT_OK
@@ -145,32 +238,58 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _cmd_run(args) -> int:
-    from pathlib import Path
+def _settings(args):
+    """The config file's settings (or the defaults) with the command line's --radius, --policy and
+    --pose-source laid over them; a bad key or value raises ConfigError before anything starts."""
+    from anywherevla.config import command_settings
 
+    return command_settings(args.config, getattr(args, "radius", None), args.policy, args.pose_source)
+
+
+def _bad_policy(policy: str) -> str | None:
+    from anywherevla.mission.session import check_policy
+
+    try:
+        check_policy(policy)
+    except FileNotFoundError as err:
+        return str(err)
+    return None
+
+
+def _cmd_config(args) -> int:
+    from anywherevla.config import AnywhereVLAConfig, config_to_yaml, load_config
+
+    print(config_to_yaml(load_config(args.config) if args.config else AnywhereVLAConfig()), end="")
+    return EXIT_OK
+
+
+def _cmd_run(args) -> int:
+    if args.robot is not None:
+        from anywherevla.mission.deploy import run_on_robot
+
+        return run_on_robot(args)
     from anywherevla.eval.episode import open_session, run_instruction
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.sim.world import load_world
-    from anywherevla.task import TaskParseError, parse_instruction
 
-    world = load_world(args.world)  # a bad world is refused before anything starts
-    try:
-        graph = parse_instruction(args.instruction, room_names=[room.name for room in world.rooms])
-    except TaskParseError as err:
-        print(f"anywherevla: {err}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    if args.policy != "scripted" and not Path(args.policy).is_dir():
+    if args.instruction is None:
         print(
-            f"anywherevla: --policy {args.policy!r} is neither 'scripted' nor a checkpoint folder "
-            "(e.g. outputs/train/checkpoints/last/pretrained_model)",
+            "anywherevla: run needs an instruction (only on the robot are commands read from the terminal)",
             file=sys.stderr,
         )
         return EXIT_BAD_INPUT
+    config = _settings(args)
+    world = load_world(args.world)  # a bad world is refused before anything starts
+    graph = _parse(args.instruction, world)
+    if graph is None:
+        return EXIT_BAD_INPUT
+    bad = _bad_policy(config.policy.path)
+    if bad:
+        print(f"anywherevla: {bad}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     progress = ProgressDisplay(f"{world.name} seed {args.seed}", enabled=not args.quiet)
     with progress:
-        session = open_session(
-            args.world, args.seed, args.radius, args.policy, pose_source=args.pose_source, progress=progress
-        )
+        session = open_session(args.world, args.seed, config=config, progress=progress)
         try:
             report = run_instruction(session, graph, Path(args.out))
         finally:
@@ -182,9 +301,8 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from pathlib import Path
-
-    from anywherevla.eval.bench import print_table, run_bench
+    from anywherevla.eval.bench import run_bench
+    from anywherevla.eval.bench_table import print_table
 
     if args.repetitions < 1:
         print(f"anywherevla: --repetitions must be >= 1, got {args.repetitions}", file=sys.stderr)
@@ -199,14 +317,13 @@ def _cmd_bench(args) -> int:
 
 
 def _cmd_eval(args) -> int:
-    from pathlib import Path
-
     from anywherevla.eval.evaluate import (
         EPISODES_FILE,
         FIGURE,
         INSTRUCTION_VARIANTS,
         SUMMARY_JSON,
         SUMMARY_MD,
+        ExecutorUnavailable,
         parse_radii,
         plan_episodes,
         read_records,
@@ -228,10 +345,14 @@ def _cmd_eval(args) -> int:
         return bad(str(err))
     if args.episodes < 1:
         return bad(f"--episodes must be >= 1, got {args.episodes}")
-    if args.workers < 1:
+    if args.workers is not None and args.workers < 1:
         return bad(f"--workers must be >= 1, got {args.workers}")
+    if args.address and args.executor != "ray":
+        return bad(f"--address {args.address}: only --executor ray connects to an address")
     if not args.timeout > 0:
         return bad(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
+    config = _settings(args)
+    policy, pose_source = config.policy.path, config.localization.source
     world = load_world(args.world)  # an unknown world or a bad file is refused here (exit 2)
     is_file = Path(args.world).suffix in (".yaml", ".yml") or Path(args.world).exists()
     world_arg = str(resolve_world_path(args.world).resolve()) if is_file else args.world  # records name the world
@@ -240,21 +361,38 @@ def _cmd_eval(args) -> int:
             parse_instruction(text, room_names=[room.name for room in world.rooms])
         except TaskParseError as err:
             return bad(f"the command {text!r} does not parse for {world.name}: {err}")
-    if args.policy != "scripted" and not Path(args.policy).is_dir():
-        return bad(f"--policy {args.policy!r} is neither 'scripted' nor a checkpoint folder")
-    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, args.policy, args.pose_source)
+    if _bad_policy(policy):
+        return bad(_bad_policy(policy))
+    specs = plan_episodes(world_arg, radii, args.episodes, args.seed, policy, pose_source, args.placement)
     out = Path(args.out)
     planned = {s.key for s in specs}
-    other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {args.policy}
+    other = {r.get("policy") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned} - {policy}
     if other:
         return bad(
             f"{out / EPISODES_FILE} holds these episodes run with --policy {sorted(map(str, other))[0]!r}; "
             "use the same policy to resume or another --out"
         )
+    # records that name no placement were drawn before targets were placed within reach: anywhere
+    drawn = {r.get("placement", "any") for r in read_records(out / EPISODES_FILE) if record_key(r) in planned}
+    if drawn - {args.placement}:
+        return bad(
+            f"{out / EPISODES_FILE} holds these episodes drawn with --placement {sorted(drawn - {args.placement})[0]}; "
+            "use the same placement to resume or another --out"
+        )
     try:
         records = run_evaluation(
-            specs, out, workers=args.workers, timeout_s=args.timeout, show_progress=not args.quiet, save_maps=args.maps
+            specs,
+            out,
+            workers=args.workers,
+            timeout_s=args.timeout,
+            show_progress=not args.quiet,
+            save_maps=args.maps,
+            config=config,
+            executor=args.executor,
+            address=args.address,
         )
+    except ExecutorUnavailable as err:
+        return bad(str(err))
     except KeyboardInterrupt:
         print(f"anywherevla eval: interrupted; the same command resumes from {out / EPISODES_FILE}", file=sys.stderr)
         return 130
@@ -266,24 +404,63 @@ def _cmd_eval(args) -> int:
     return EXIT_OK
 
 
+# name -> (add its arguments to the subparsers, run it with the parsed arguments -> exit code)
+def _add_twin(sub) -> None:
+    from anywherevla.sim.twin.cli import add_twin_parser
+
+    add_twin_parser(sub)
+
+
+def _cmd_twin(args) -> int:
+    from anywherevla.sim.twin.cli import run_twin
+
+    return run_twin(args)
+
+
+COMMANDS = {
+    "worlds": (_add_worlds, _cmd_worlds),
+    "tour": (_add_tour, _cmd_tour),
+    "parse": (_add_parse, _cmd_parse),
+    "config": (_add_config, _cmd_config),
+    "run": (_add_run, _cmd_run),
+    "bench": (_add_bench, _cmd_bench),
+    "eval": (_add_eval, _cmd_eval),
+    "twin": (_add_twin, _cmd_twin),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="anywherevla", description="Language-conditioned exploration and mobile manipulation.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add, _ in COMMANDS.values():
+        add(sub)
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
     args = build_parser().parse_args(argv)
+    from anywherevla.config import ConfigError
     from anywherevla.sim.world import WorldError
 
     try:
-        return {
-            "worlds": _cmd_worlds,
-            "tour": _cmd_tour,
-            "parse": _cmd_parse,
-            "run": _cmd_run,
-            "bench": _cmd_bench,
-            "eval": _cmd_eval,
-        }[args.command](args)
+        code = COMMANDS[args.command][1](args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
+    except ConfigError as err:
+        where = f"{args.config}: " if getattr(args, "config", None) else ""
+        print(f"anywherevla: bad setting: {where}{err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except WorldError as err:
         print(f"anywherevla: bad world: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:
+        # The reader stopped early (`anywherevla config | head`): nothing more to say. Standard output
+        # goes to /dev/null so that the interpreter's flush at exit does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.ground_truth import camera_coverage
     from anywherevla.sim.truth_pose import start_pose_in_world
-    from anywherevla.sim.world import OBJECT_CLASSES
+    from anywherevla.vocabulary import OBJECT_CLASSES
 
     robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=[]))
     robot.connect()
@@ -61,9 +61,11 @@ def run_one(world: str, seed: int, radius_m: float, max_time_s: float, pose_sour
 
 
 def main() -> None:
+    from anywherevla.navigation.exploration.frontiers import FrontierConfig
+
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--world", default="apartment")
-    parser.add_argument("--radius", type=float, default=5.0)
+    parser.add_argument("--radius", type=float, default=FrontierConfig().exploration_radius_m, help="R_e, metres")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     parser.add_argument("--max-time", type=float, default=300.0, help="simulated seconds per run")
     parser.add_argument("--pose-source", default="sim_truth")

@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from anywherevla.mission.map_picture import draw_mission_map
-from anywherevla.mission.mission import Mission, MissionConfig
+from anywherevla.config import AnywhereVLAConfig, with_overrides
+from anywherevla.mission.mission import Mission
 from anywherevla.mission.progress import ProgressDisplay
+from anywherevla.mission.report import mission_record
+from anywherevla.mission.session import build_mission, check_policy, write_mission_outputs
 from anywherevla.task import NamedRoom, TaskGraph
 
 MODULE_DEFINITIONS = {
@@ -45,6 +47,7 @@ class SimSession:
     radius_m: float
     robot: object
     mission: Mission
+    config: AnywhereVLAConfig
     pose_errors_m: list[float] = field(default_factory=list)
 
     def close(self) -> None:
@@ -55,47 +58,37 @@ class SimSession:
 def open_session(
     world: str = "apartment",
     seed: int | None = 0,
-    radius_m: float = 5.0,
-    policy: str = "scripted",
-    pose_source: str = "kiss_icp+wheel",
-    config: MissionConfig | None = None,
+    radius_m: float | None = None,
+    policy: str | None = None,
+    pose_source: str | None = None,
+    config: AnywhereVLAConfig | None = None,
     progress: ProgressDisplay | None = None,
+    reachable_target: str | None = None,
 ) -> SimSession:
-    """Connect a simulated HermesBot in ``world`` and its mission. With a ``seed``, the objects are placed at
-    random within ``radius_m`` of the start (the paper's trials); with None, as the world file puts them."""
-    from anywherevla.navigation.localization import make_pose_source
-    from anywherevla.navigation.mapping.mapper import Mapper, MapperConfig
+    """Connect a simulated HermesBot in ``world`` and its mission, set up by ``config`` (default: the defaults).
+
+    ``radius_m`` (R_e), ``policy`` and ``pose_source``, when given, replace the config's
+    ``mission.explorer.frontier.exploration_radius_m``, ``policy.path`` and ``localization.source``. With a
+    ``seed``, the objects are placed at random within R_e of the start (the paper's trials), those of the class
+    ``reachable_target`` (the command's target) within the arm's reach; with None, as the world file puts them.
+    """
     from anywherevla.sim import HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.truth_pose import odometry_to_world, start_pose_in_world
 
-    scripted = policy == "scripted"
-    if not scripted and not Path(policy).exists():
-        raise FileNotFoundError(f"--policy {policy!r}: not 'scripted' and no such checkpoint folder")
-    cameras = [] if scripted else ["wrist", "base", "third_person"]
-    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras))
+    config = with_overrides(config if config is not None else AnywhereVLAConfig(), radius_m, policy, pose_source)
+    radius_m = config.mission.explorer.frontier.exploration_radius_m
+    check_policy(config.policy.path)
+    cameras = [] if config.policy.path == "scripted" else ["wrist", "base", "third_person"]
+    placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
+    robot = HermesBotSim(
+        HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)
+    )
     robot.connect()
     sim = robot.simulation
-    mapper = Mapper(robot, SimulatedDetector(sim), make_pose_source(pose_source, robot), [], MapperConfig())
-
-    if scripted:
-        from anywherevla.policies.scripted import ScriptedGraspPolicy
-
-        def policy_factory(r):
-            return ScriptedGraspPolicy(r, mapper.detector)
-    else:
-        from anywherevla.policies.smolvla import LeRobotPolicyRunner
-
-        runner = LeRobotPolicyRunner.for_robot(policy, robot)
-
-        def policy_factory(r):
-            return runner
-
-    config = config or MissionConfig()
-    config.exploration_radius_m = radius_m
     start = start_pose_in_world(sim)
     rooms = [_room_in_map_frame(room, start) for room in sim.world.rooms]
-    session = SimSession(world, seed, radius_m, robot, None)  # type: ignore[arg-type]
+    session = SimSession(world, seed, radius_m, robot, None, config)  # type: ignore[arg-type]
 
     def on_tick(mission: Mission) -> None:
         believed = odometry_to_world(sim, mission.mapper.pose)
@@ -104,7 +97,7 @@ def open_session(
         if progress is not None:
             progress(mission)
 
-    session.mission = Mission(robot, mapper, policy_factory, config, rooms, on_tick=on_tick)
+    session.mission = build_mission(robot, SimulatedDetector(sim), config, rooms, on_tick=on_tick)
     return session
 
 
@@ -119,22 +112,9 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
     wall = time.perf_counter()
     report = session.mission.run(graph)
     wall = time.perf_counter() - wall
-    out = {
-        "instruction": graph.instruction,
-        "task": graph.to_dict(),
-        "world": session.world,
-        "seed": session.seed,
-        "radius_m": session.radius_m,
-        "success": False,
-        "time_s": round(report.time_s, 2),
-        "wall_s": round(wall, 2),
-        "phases": [p.to_dict() for p in report.phases],
-        "target": None,
-        "modules": {},
-        "collisions": sim.collision_steps - collisions_before,
-        "robot_success": report.success,
-        "failure": report.failure_reason,
-    }
+    out = mission_record(graph, report, session.radius_m, wall)
+    out.update(world=session.world, seed=session.seed, success=False, target=None, modules={})
+    out["collisions"] = sim.collision_steps - collisions_before
     truth_index, truth_xyz = _truth_target(sim, graph, report, odometry_to_world)
     estimate_world = None
     if report.target is not None:
@@ -148,18 +128,13 @@ def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None 
             "confidence": None if report.target is None else round(report.target.confidence, 4),
             "truth_xyz": None if truth_xyz is None else [round(float(v), 4) for v in truth_xyz],
             "error_m": None if error is None else round(error, 4),
+            "in_arm_reach": None if truth_index is None else _in_arm_reach(session, truth_index),
         }
     out["modules"] = _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start)
     out["success"] = _overall(session, graph, out["modules"], true_start)
     if out_dir is not None:
-        import json
-
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        (out_dir / "report.json").write_text(json.dumps(out, indent=2))
-        draw_mission_map(
-            session.mission, out_dir / "map.png", title=f"{session.world} seed {session.seed}: {graph.instruction}"
-        )
+        title = f"{session.world} seed {session.seed}: {graph.instruction}"
+        write_mission_outputs(Path(out_dir), out, session.mission, title)
     return out
 
 
@@ -206,6 +181,15 @@ def _truth_target(sim, graph, report, odometry_to_world):
     return best, sim.world.object_position(sim.world.objects[best])
 
 
+def _in_arm_reach(session, truth_index: int) -> bool:
+    """Whether the target, where the episode started it, lay within the arm's envelope (the approach's reach)."""
+    from anywherevla.sim.arm_envelope import ArmEnvelope
+    from anywherevla.sim.world_model import ROBOT_RADIUS_M
+
+    world = session.robot.simulation.world
+    return ArmEnvelope(ROBOT_RADIUS_M, session.config.mission.approach).contains(world, world.objects[truth_index])
+
+
 def _in_box(sim, graph) -> bool:
     from anywherevla.sim.pickplace import object_in_box
 
@@ -215,10 +199,10 @@ def _in_box(sim, graph) -> bool:
 def _within_radius(sim, truth_index, true_start, radius_m: float) -> bool:
     """The target lies within R_e of the start the way World.randomized places objects: the nearest point of
     the footprint of the furniture it stands on within R_e (a bottle at the far end of a long counter counts)."""
-    from anywherevla.sim.world import _distance_to_polygon
+    from anywherevla.sim.plane_geometry import distance_to_polygon
 
     support = sim.world.furniture_by_name(sim.world.objects[truth_index].on)
-    return _distance_to_polygon(np.array([true_start.x, true_start.y]), support.footprint()) <= radius_m
+    return distance_to_polygon(np.array([true_start.x, true_start.y]), support.footprint()) <= radius_m
 
 
 def _modules(session, graph, report, truth_index, truth_xyz, error, errors_before, true_start) -> dict:

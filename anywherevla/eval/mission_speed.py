@@ -70,19 +70,19 @@ def mission_real_time_factor(
     (``simulated_s`` of the result is what ran). It first turns once in place (about 10.5 simulated s,
     whatever ``simulated_s``); ``initial_turn=False`` goes to the frontier goals at once, for short runs.
 
-    Runs on the threads and cores the caller allows (wrap it in ``anywherevla.eval.bench.one_core`` or
+    Runs on the threads and cores the caller allows (wrap it in ``anywherevla.eval.timing.one_core`` or
     run the process under ``taskset -c 0`` for the one-core figure). The session is built and the camera's
     GL context created before the clock starts.
     """
     if not simulated_s > 0:
         raise ValueError(f"simulated_s must be > 0 simulated seconds, got {simulated_s}")
-    from anywherevla.eval.bench import simulator_stopwatch
+    from anywherevla.config import AnywhereVLAConfig
     from anywherevla.eval.episode import open_session
-    from anywherevla.mission.mission import MissionConfig
+    from anywherevla.eval.timing import simulator_stopwatch
     from anywherevla.task.parser import parse_instruction
 
-    config = MissionConfig()
-    config.explorer = replace(config.explorer, initial_turn=initial_turn)
+    config = AnywhereVLAConfig()
+    config.mission.explorer = replace(config.mission.explorer, initial_turn=initial_turn)
     session = open_session(world, seed=seed, config=config)
     try:
         sim = session.robot.simulation
@@ -132,7 +132,7 @@ def mission_speed(
     """
     if repetitions < 1:
         raise ValueError(f"repetitions must be >= 1, got {repetitions}")
-    from anywherevla.eval.bench import one_core
+    from anywherevla.eval.timing import one_core
 
     with one_core(pin_one_core):
         runs = [mission_real_time_factor(world, simulated_s, seed) for _ in range(repetitions)]

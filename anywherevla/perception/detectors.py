@@ -22,6 +22,7 @@ DetectorFactory = Callable[..., Detector]
 # name -> ("module:attribute", default keyword arguments)
 _BUILTIN: dict[str, tuple[str, dict[str, Any]]] = {
     "sim": ("anywherevla.sim.detector:SimulatedDetector", {}),
+    "twin": ("anywherevla.perception.twin_detector:TwinDetector", {}),
     "owlv2": (
         "anywherevla.perception.open_vocabulary:OpenVocabularyDetector",
         {"model_id_or_path": "google/owlv2-base-patch16-ensemble"},
@@ -47,6 +48,11 @@ def register_detector(name: str, factory: DetectorFactory, *, overwrite: bool = 
 
 def available_detectors() -> list[str]:
     return sorted(set(_BUILTIN) | set(_REGISTERED))
+
+
+def default_model(name: str) -> str | None:
+    """The model a built-in detector loads when none is given (a hub id); None for a detector without one."""
+    return _BUILTIN[name][1].get("model_id_or_path") if name in _BUILTIN else None
 
 
 def make_detector(name: str, /, **kwargs: Any) -> Detector:
@@ -100,6 +106,7 @@ __all__ = [
     "available_detectors",
     "check_class_names",
     "check_rgb_image",
+    "default_model",
     "make_detector",
     "register_detector",
 ]

@@ -4,11 +4,13 @@ import numpy as np
 import pytest
 
 from anywherevla.navigation.approach import ApproachConfig, approach_pose
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, UNKNOWN, GridSnapshot, NavigationGrids
 from anywherevla.robots.arm_kinematics import ArmKinematics
+from anywherevla.sim.plane_geometry import distance_to_polygon
 from anywherevla.sim.simulator import HermesBotSimulation
 from anywherevla.sim.tour import free_space_grid
-from anywherevla.sim.world import _distance_to_polygon, load_world
+from anywherevla.sim.world import load_world
 
 RES = 0.08
 
@@ -28,7 +30,7 @@ def test_pose_faces_the_nearest_edge_at_the_standoff():
     assert result.edge_normal_xy == pytest.approx([0.0, -1.0], abs=0.05)
     assert result.pose.yaw == pytest.approx(math.pi / 2, abs=math.radians(6))  # facing north, at the table
     standoff = 3.2 - result.pose.y
-    assert standoff >= ApproachConfig().robot_radius_m
+    assert standoff >= FootprintConfig().radius_m
     assert 0.05 <= result.reach_m <= 0.42
 
 
@@ -108,7 +110,7 @@ def test_approach_poses_put_table_objects_in_reach(world_name):
         result = approach_pose(estimate, grid)
         assert result.success, f"{world_name} seed {seed} {obj.cls} on {obj.on}: {result.reason}"
         base = np.array([result.pose.x, result.pose.y])
-        gap = _distance_to_polygon(base, table.footprint())
+        gap = distance_to_polygon(base, table.footprint())
         assert gap > 0.25, f"{world_name} seed {seed}: base {base} {gap:.3f} m from {table.name}"  # chassis radius
         c, s = math.cos(result.pose.yaw), math.sin(result.pose.yaw)
         rel = truth - np.array([*base, 0.0])

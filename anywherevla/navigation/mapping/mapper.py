@@ -10,6 +10,7 @@ from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import GridConfig, GridSnapshot, NavigationGrids
 from anywherevla.navigation.mapping.semantic_map import SemanticFrame, SemanticMap, SemanticMapConfig, normalize_class
 from anywherevla.perception.detection import Detector
@@ -26,21 +27,38 @@ class MapperConfig:
 
 
 class Mapper:
-    def __init__(self, robot, detector: Detector, pose_source, classes: list[str], config: MapperConfig | None = None):
-        """robot: the robot interface; pose_source: anything with ``update() -> Pose2D`` (map frame)."""
+    def __init__(
+        self,
+        robot,
+        detector: Detector,
+        pose_source,
+        classes: list[str],
+        config: MapperConfig | None = None,
+        footprint: FootprintConfig | None = None,
+    ):
+        """robot: the robot interface; pose_source: anything with ``update() -> Pose2D`` (map frame);
+        footprint: the robot's (the grids' obstacle height band), as the mission's config gives it."""
         self.robot = robot
         self.detector = detector
         self.pose_source = pose_source
         self.classes = list(classes)
         self.config = config or MapperConfig()
         self.semantic_map = SemanticMap(self.config.semantic, classes=self.classes)
-        self.grids = NavigationGrids(self.config.grids)
+        self.grids = NavigationGrids(self.config.grids, footprint)
         self.pose: Pose2D | None = None
         self._last_scan_seq = -1
         self._last_camera_s = float("-inf")
         self.stats: Counter[str] = Counter()
         # Called with the mapper after every step that used a new scan (progress displays, evaluation).
         self.listeners: list[Callable[[Mapper], None]] = []
+
+    def _detect(self, camera) -> list:
+        """The detector's boxes on the frame; a detector that reads whole RGB-D frames (``detect_frame``) is
+        given the frame, so an image it does not look at is never asked for."""
+        detect_frame = getattr(self.detector, "detect_frame", None)
+        if detect_frame is not None:
+            return detect_frame(camera, self.classes)
+        return self.detector.detect(camera.rgb, self.classes)
 
     def add_classes(self, names) -> None:
         """Also look for these free-text names (a new command's target and references)."""
@@ -64,7 +82,7 @@ class Mapper:
         if now - self._last_camera_s >= self.config.camera_period_s - 1e-9:
             self._last_camera_s = now
             camera = self.robot.read_nav_camera()
-            detections = self.detector.detect(camera.rgb, self.classes)
+            detections = self._detect(camera)
             self.stats["camera_frames"] += 1
             self.stats["detections"] += len(detections)
             self.semantic_map.update(SemanticFrame.from_sensors(scan, camera, detections, self.pose))

@@ -72,6 +72,7 @@ SCRIPTED_PLAN_ROW = "scripted plan (once per grasp)"
 VLA_ROW = "SmolVLA step (tiny, CPU)"
 MISSION_ROW = "mission loop (one control cycle)"
 SIMULATOR_ROW = "simulator (not on the robot)"
+WHOLE_MISSION_ROW = "whole simulated mission (robot side + simulator)"
 ROW_NAMES = (
     LIDAR_ROW,
     SLAM_ROW,
@@ -86,6 +87,7 @@ ROW_NAMES = (
     VLA_ROW,
     MISSION_ROW,
     SIMULATOR_ROW,
+    WHOLE_MISSION_ROW,
 )
 # The paper's throughput figures beside the rows they compare with: SLAM on an Intel NUC, the semantic
 # map and SmolVLA on a Jetson Orin NX.
@@ -366,6 +368,8 @@ def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[
         "simulator_wall_s": round(float(np.sum(simulator)), 3),
         "slam_registrations": len(slam),
     }
+    whole_s = robot_side_s + float(np.sum(simulator))
+    mission["real_time_factor"] = round(float(np.sum(periods)) / whole_s, 3)
     rows = [
         make_row(SLAM_ROW, slam, "inside the mission run, one thread"),
         make_row(
@@ -383,6 +387,13 @@ def _bench_mission(sim_seconds: float, initial_turn: bool = True) -> tuple[list[
             note="per control cycle: physics, LiDAR ray cast, nav RGB-D render, simulated detector",
             on_robot=False,
             rate_hz=len(simulator) / float(np.sum(simulator)),
+        ),
+        make_row(
+            WHOLE_MISSION_ROW,
+            np.asarray(cycles) + np.asarray(simulator),
+            note=f"per control cycle; {mission['real_time_factor']:.2f}x real time (simulated s per wall s)",
+            on_robot=False,
+            rate_hz=len(cycles) / whole_s,
         ),
     ]
     return rows, mission

@@ -48,6 +48,12 @@ def print_table(report: dict, console=None) -> None:
             r["paper"] or "",
         )
     console.print(table)
+    mission = report.get("mission") or {}
+    if "real_time_factor" in mission:
+        console.print(
+            f"The whole simulated mission ran at {mission['real_time_factor']:.2f}x real time "
+            f"({mission['simulated_s']:g} simulated s in {mission['world']})."
+        )
     summary = report["summary"]
     once = " and ".join(summary["not_periodic"])
     if summary["robot_modules_at_10hz_except_vla"]:

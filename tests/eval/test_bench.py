@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 
+import pytest
+
 from anywherevla.cli import main
 from anywherevla.eval.bench import (
     FOLLOWER_ROW,
@@ -17,6 +19,7 @@ from anywherevla.eval.bench import (
     SIMULATOR_ROW,
     SLAM_ROW,
     VLA_ROW,
+    WHOLE_MISSION_ROW,
 )
 from anywherevla.eval.timing import Stopwatch
 
@@ -51,6 +54,12 @@ def test_quick_bench_writes_every_row(tmp_path, capsys):
     assert rows[SLAM_ROW]["n"] >= mission["cycles"] - 2
     assert abs(loop["rate_hz"] - mission["cycles"] / mission["robot_side_wall_s"]) <= 0.2
     assert not simulator["on_robot"] and not rows[LIDAR_ROW]["on_robot"]
+    # The whole mission's row times the same cycles, robot side and simulator together
+    whole = rows[WHOLE_MISSION_ROW]
+    assert whole["n"] == mission["cycles"] and not whole["on_robot"]
+    wall_s = mission["robot_side_wall_s"] + mission["simulator_wall_s"]
+    assert mission["real_time_factor"] == pytest.approx(mission["simulated_s"] / wall_s, rel=0.02)
+    assert f"{mission['real_time_factor']:.2f}x real time" in screen
     assert report["quick"] and report["repetitions"] == 3
     assert report["machine"]["torch_threads"] >= 1 and report["machine"]["cpus_used"]
     summary = report["summary"]

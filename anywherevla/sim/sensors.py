@@ -35,19 +35,17 @@ class GeometrySet:
 
     def __init__(self, model: mujoco.MjModel, geom_ids: np.ndarray):
         self.geom_ids = np.asarray(geom_ids, dtype=np.int32)
-        verts, tris, owner_v, owner_t = [], [], [], []
+        verts, tris, owner_v = [], [], []
         offset = 0
         for k, gid in enumerate(self.geom_ids):
             v, t = _primitive_mesh(int(model.geom_type[gid]), model.geom_size[gid])
             verts.append(v)
             tris.append(t + offset)
             owner_v.append(np.full(len(v), k))
-            owner_t.append(np.full(len(t), gid))
             offset += len(v)
         self.local_vertices = np.concatenate(verts) if verts else np.zeros((0, 3))
         self.triangles = np.concatenate(tris) if tris else np.zeros((0, 3), np.int32)
         self.vertex_owner = np.concatenate(owner_v) if owner_v else np.zeros(0, np.int64)
-        self.triangle_geom = np.concatenate(owner_t) if owner_t else np.zeros(0, np.int32)
 
     def world_vertices(self, data: mujoco.MjData) -> np.ndarray:
         rot = data.geom_xmat[self.geom_ids].reshape(-1, 3, 3)[self.vertex_owner]
@@ -98,71 +96,142 @@ class LidarSimulator:
             -1, 3
         )
 
-    @property
-    def num_rays(self) -> int:
-        return len(self.directions)
-
-    def scan(
-        self, data: mujoco.MjData, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Points in the LiDAR frame, their ring, azimuth (deg) and the MuJoCo geom each one hit."""
+    def scan(self, data: mujoco.MjData, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points in the LiDAR frame (float32), their ring and azimuth (deg)."""
         origin = data.site_xpos[self.site_id]
         rot = data.site_xmat[self.site_id].reshape(3, 3)
-        dirs_world = self.directions @ rot.T
-        rays = np.concatenate([np.broadcast_to(origin, dirs_world.shape), dirs_world], axis=1).astype(np.float32)
+        rays = np.empty((len(self.directions), 6), dtype=np.float32)
+        rays[:, :3] = origin
+        rays[:, 3:] = self.directions @ rot.T
         rays_t = o3d.core.Tensor(rays)
-        hit_static = self._static_scene.cast_rays(rays_t)
-        t = hit_static["t_hit"].numpy()
-        prim = hit_static["primitive_ids"].numpy()
-        geom = np.full(len(t), -1, dtype=np.int32)
-        ok = np.isfinite(t)
-        geom[ok] = self.static.triangle_geom[prim[ok]]
+        t = self._static_scene.cast_rays(rays_t)["t_hit"].numpy()
         if len(self.dynamic.triangles):
-            hit_dyn = self.dynamic.scene(data).cast_rays(rays_t)
-            t_dyn = hit_dyn["t_hit"].numpy()
-            closer = t_dyn < t
-            t = np.where(closer, t_dyn, t)
-            geom[closer] = self.dynamic.triangle_geom[hit_dyn["primitive_ids"].numpy()[closer]]
-        t = t + rng.normal(0.0, self.spec.range_noise_std_m, size=t.shape).astype(np.float32)
+            np.minimum(t, self.dynamic.scene(data).cast_rays(rays_t)["t_hit"].numpy(), out=t)
+        t += rng.normal(0.0, self.spec.range_noise_std_m, size=t.shape).astype(np.float32)
         valid = np.isfinite(t) & (t >= self.spec.min_range_m) & (t <= self.spec.max_range_m)
         points = (self.directions[valid] * t[valid, None]).astype(np.float32)
-        return points, self.ring[valid], self.azimuth_deg[valid], geom[valid]
+        return points, self.ring[valid], self.azimuth_deg[valid]
 
 
 class CameraRenderer:
-    """MuJoCo offscreen rendering (EGL headless) of RGB, depth and segmentation images."""
+    """MuJoCo offscreen rendering (EGL headless): RGB images, and depth with per-pixel geom segments.
+
+    A camera's view is first captured (``capture``: the scene's geometry as the simulation state has it
+    now); images are rendered from a captured view. Depth and segments come from one segmentation pass
+    (MuJoCo's depth image is that pass's depth buffer), the RGB image from a lit pass; a view can be
+    rendered later, after the simulation has moved on, and gives the picture of the moment it was captured.
+    """
 
     def __init__(self, model: mujoco.MjModel, width: int, height: int):
-        # A small scene buffer: segmentation decoding walks the whole buffer, 10 000 geoms by default.
-        self.renderer = mujoco.Renderer(model, height=height, width=width, max_geom=max(500, 2 * model.ngeom))
+        from mujoco import gl_context
+
+        if gl_context.GLContext is None:
+            raise RuntimeError("MuJoCo has no OpenGL backend: set MUJOCO_GL=egl (headless) or glfw")
         self.model = model
+        self.width, self.height = width, height
+        self._gl = gl_context.GLContext(width, height)
+        self._gl.make_current()
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self._context)
+        self._context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._option = mujoco.MjvOption()
+        # Room for every geom and the scene's decorations; segment decoding walks only the geoms drawn.
+        self._max_geom = 2 * model.ngeom + 16
+        self._scene = mujoco.MjvScene(model, maxgeom=self._max_geom)  # reused for images rendered at once
+        self._cameras: dict[str, mujoco.MjvCamera] = {}
+        extent = model.stat.extent
+        self._znear = np.float32(model.vis.map.znear * extent)
+        self._zfar = np.float32(model.vis.map.zfar * extent)
+        self._rgb = np.empty((height, width, 3), dtype=np.uint8)
+        self._depth = np.empty((height, width), dtype=np.float32)
+
+    def _camera(self, name: str) -> mujoco.MjvCamera:
+        camera = self._cameras.get(name)
+        if camera is None:
+            camera_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name)
+            if camera_id < 0:
+                names = [mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_CAMERA, k) for k in range(self.model.ncam)]
+                raise ValueError(f"no camera '{name}' in the model; cameras: {', '.join(names)}")
+            camera = mujoco.MjvCamera()
+            camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+            camera.fixedcamid = camera_id
+            self._cameras[name] = camera
+        return camera
+
+    def capture(self, data: mujoco.MjData, camera: str, scene: mujoco.MjvScene | None = None) -> mujoco.MjvScene:
+        """The camera's view of the current state (a new scene unless one is given to fill)."""
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed")
+        scene = mujoco.MjvScene(self.model, maxgeom=self._max_geom) if scene is None else scene
+        mujoco.mjv_updateScene(
+            self.model, data, self._option, None, self._camera(camera), mujoco.mjtCatBit.mjCAT_ALL.value, scene
+        )
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError(f"the scene holds at most {scene.maxgeom} geoms and is full: geoms would be missing")
+        return scene
 
     def rgb(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        self.renderer.update_scene(data, camera=camera)
-        return self.renderer.render().copy()
+        return self.render_rgb(self.capture(data, camera, self._scene))
 
-    def depth(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        self.renderer.enable_depth_rendering()
-        try:
-            self.renderer.update_scene(data, camera=camera)
-            return self.renderer.render().astype(np.float32)
-        finally:
-            self.renderer.disable_depth_rendering()
+    def render_rgb(self, scene: mujoco.MjvScene) -> np.ndarray:
+        """The lit RGB image of a captured view, (H, W, 3) uint8."""
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed: render images before closing the simulation")
+        self._gl.make_current()
+        mujoco.mjr_render(self._rect, scene, self._context)
+        mujoco.mjr_readPixels(self._rgb, None, self._rect, self._context)
+        return self._rgb[::-1].copy()  # OpenGL's rows run bottom-up
 
-    def geom_ids(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        """Per-pixel MuJoCo geom id, -1 where no geom is seen."""
-        self.renderer.enable_segmentation_rendering()
+    def render_depth_and_segments(self, scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
+        """Depth (m along the optical axis, float32) and the scene-geom index + 1 of every pixel (0: none).
+
+        Index ``k + 1`` is ``scene.geoms[k]``'s segment; :meth:`segment_objects` maps them to MuJoCo objects.
+        """
+        if self._gl is None:
+            raise RuntimeError("the camera renderer is closed")
+        flags = scene.flags.copy()
+        scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = True
+        scene.flags[mujoco.mjtRndFlag.mjRND_IDCOLOR] = True
+        self._gl.make_current()
         try:
-            self.renderer.update_scene(data, camera=camera)
-            seg = self.renderer.render()
+            mujoco.mjr_render(self._rect, scene, self._context)
+            mujoco.mjr_readPixels(self._rgb, self._depth, self._rect, self._context)
         finally:
-            self.renderer.disable_segmentation_rendering()
-        ids = seg[..., 0].astype(np.int32)
-        ids[seg[..., 1] != int(mujoco.mjtObj.mjOBJ_GEOM)] = -1
-        return ids
+            np.copyto(scene.flags, flags)
+        # the depth buffer's [0, 1] (mjDEPTH_ZEROFAR) to metres, computed in float64 as MuJoCo's renderer does
+        z = self._depth[::-1].astype(np.float64)
+        zfar, znear = self._zfar, self._znear
+        if scene.camera[0].orthographic:
+            z = zfar - z * (zfar - znear)
+        else:
+            c = np.float32(-0.5) * (-(zfar + znear) / (zfar - znear)) - np.float32(0.5)
+            d = np.float32(-0.5) * (-(np.float32(2) * zfar * znear) / (zfar - znear))
+            z += c
+            np.divide(d, z, out=z)
+        depth = z.astype(np.float32)
+        colours = self._rgb[::-1]
+        segments = colours[..., 0].astype(np.int32)
+        if scene.ngeom >= 255:  # segment ids beyond one byte
+            segments |= colours[..., 1].astype(np.int32) << 8
+            segments |= colours[..., 2].astype(np.int32) << 16
+        return depth, segments
+
+    @staticmethod
+    def segment_objects(scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
+        """(object id, object type) of every segment index of ``render_depth_and_segments`` (-1: none)."""
+        table = np.full((scene.ngeom + 1, 2), -1, dtype=np.int32)
+        for geom in scene.geoms[: scene.ngeom]:
+            if geom.segid != -1:
+                table[geom.segid + 1] = (geom.objid, geom.objtype)
+        return table[:, 0], table[:, 1]
 
     def close(self) -> None:
-        self.renderer.close()
+        if self._gl is not None:
+            self._gl.make_current()
+            self._context.free()
+            self._gl.free()
+            self._gl = None
 
 
 def noisy_depth(
@@ -172,12 +241,22 @@ def noisy_depth(
     max_m: float = 10.0,
     noise_at_1m_m: float = 0.004,
 ) -> np.ndarray:
-    """D435-like depth: error growing with the square of the distance, 1 mm steps, 0 outside the range."""
-    sigma = 0.001 + noise_at_1m_m * depth_m**2
-    noisy = depth_m + rng.normal(size=depth_m.shape).astype(np.float32) * sigma
-    noisy = np.round(noisy * 1000.0) / 1000.0
+    """D435-like depth (float32 m): error growing with the square of the distance, 1 mm steps, 0 outside the range.
+
+    One standard normal draw per pixel, in pixel order (the generator's stream is the same whatever the depth).
+    """
+    depth_m = np.asarray(depth_m, dtype=np.float32)
+    sigma = np.square(depth_m)
+    sigma *= noise_at_1m_m
+    sigma += 0.001
+    noisy = rng.standard_normal(size=depth_m.shape).astype(np.float32)
+    noisy *= sigma
+    noisy += depth_m
+    noisy *= 1000.0
+    np.round(noisy, out=noisy)  # 1 mm steps
+    noisy /= 1000.0
     noisy[(depth_m < min_m) | (depth_m > max_m)] = 0.0
-    return noisy.astype(np.float32)
+    return noisy
 
 
 def mujoco_camera_to_optical(rot: np.ndarray) -> np.ndarray:

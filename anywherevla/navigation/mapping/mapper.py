@@ -52,6 +52,14 @@ class Mapper:
         # Called with the mapper after every step that used a new scan (progress displays, evaluation).
         self.listeners: list[Callable[[Mapper], None]] = []
 
+    def _detect(self, camera) -> list:
+        """The detector's boxes on the frame; a detector that reads whole RGB-D frames (``detect_frame``) is
+        given the frame, so an image it does not look at is never asked for."""
+        detect_frame = getattr(self.detector, "detect_frame", None)
+        if detect_frame is not None:
+            return detect_frame(camera, self.classes)
+        return self.detector.detect(camera.rgb, self.classes)
+
     def add_classes(self, names) -> None:
         """Also look for these free-text names (a new command's target and references)."""
         for name in names:
@@ -74,7 +82,7 @@ class Mapper:
         if now - self._last_camera_s >= self.config.camera_period_s - 1e-9:
             self._last_camera_s = now
             camera = self.robot.read_nav_camera()
-            detections = self.detector.detect(camera.rgb, self.classes)
+            detections = self._detect(camera)
             self.stats["camera_frames"] += 1
             self.stats["detections"] += len(detections)
             self.semantic_map.update(SemanticFrame.from_sensors(scan, camera, detections, self.pose))

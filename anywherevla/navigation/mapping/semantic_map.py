@@ -125,7 +125,7 @@ class SemanticFrame:
     def from_sensors(cls, scan: LidarScan, camera: CameraFrame, detections: list[Detection], pose: Pose2D):
         """Combine a scan, a navigation camera frame and the base pose of the robot interface."""
         lidar_to_camera = np.linalg.inv(camera.camera_to_base) @ scan.lidar_to_base
-        h, w = camera.rgb.shape[:2]
+        h, w = camera.depth_m.shape[:2]  # the depth is on the colour image's pixels
         return cls(
             scan,
             list(detections),

@@ -33,7 +33,7 @@ from anywherevla.sim.twin.motor_controllers import GEAR_RATIO, ModbusControllers
 from anywherevla.sim.twin.serial_cable import SerialCable
 from anywherevla.sim.twin.so101_arm import calibrated_arm
 from anywherevla.sim.twin.vlp16_packets import DEG_PER_US, PACKET_US, packet_stream
-from tests.robots.lidar_room import Room
+from tests.robots.hermesbot.lidar_room import Room
 
 REPO = Path(__file__).resolve().parents[2]
 TICKS_PER_REV = 3840.0

@@ -53,6 +53,9 @@ class TwinConfig:
     max_step_s: float = 0.02
     # The servos' present positions and goals are exchanged with the simulated arm this often (seconds).
     arm_period_s: float = 0.02
+    # The arm's reply time-out written into the robot config (milliseconds): the emulated bus answers from a
+    # process that shares the machine's cores with the simulation, so it gets more time than real servos need.
+    arm_reply_timeout_ms: float = 250.0
     # The loop counts as behind when the world clock is ahead of the simulation by more than this (seconds).
     max_lag_s: float = 0.2
     # The rate is lowered by this factor each time the loop is behind, and raised by it (to 1 at most)
@@ -308,6 +311,7 @@ class Twin:
             "id": ROBOT_ID,
             "calibration_dir": str(self.out_dir),
             "port": self.arm_bus.port,
+            "arm_reply_timeout_ms": self.config.arm_reply_timeout_ms,
             "use_base": True,
             "cameras": {name: dict(camera, camera=name) for name in CAMERAS if name != NAV_CAMERA},
             "base": {"type": "modbus", "port": self.cable.robot_end, "baudrate": b.baudrate},

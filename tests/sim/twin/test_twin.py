@@ -17,7 +17,7 @@ from anywherevla.sim.twin.motor_controllers import MODE, SETPOINT, SPEED_MODE, T
 from anywherevla.sim.twin.process import TwinProcess
 from anywherevla.sim.twin.twin import Twin
 from anywherevla.sim.world import parse_world
-from tests.robots.base_checks import wait_until
+from tests.robots.hermesbot.base_checks import wait_until
 
 ROOM = {
     "name": "twin_room",

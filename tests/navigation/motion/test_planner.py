@@ -15,7 +15,7 @@ from anywherevla.navigation.motion.planner import (
     grid_graph,
     grid_node,
 )
-from tests.motion import RES, snapshot, wall_x, walled_room
+from tests.navigation.motion import RES, snapshot, wall_x, walled_room
 
 
 def _two_rooms(door=(2.0, 2.9)) -> Costmap:

@@ -12,7 +12,7 @@ from anywherevla.robots.hermesbot.config_hermesbot import FeetechBaseConfig
 from anywherevla.robots.hermesbot.feetech_base import FeetechBase
 from anywherevla.sim.twin.serial_cable import SerialCable
 from anywherevla.sim.twin.servo_bus import MODE, TORQUE, FeetechBus
-from tests.robots import base_checks
+from tests.robots.hermesbot import base_checks
 
 LEFT, RIGHT = 7, 8
 

@@ -10,7 +10,7 @@ import pytest
 from anywherevla.robots.hermesbot.config_hermesbot import VLP16Config
 from anywherevla.robots.hermesbot.vlp16 import VLP16
 from anywherevla.sim.twin.vlp16_packets import BLOCK_US, packet_stream, turn_starts
-from tests.robots.lidar_room import Room
+from tests.robots.hermesbot.lidar_room import Room
 
 # The sensor's timestamps pass the top of the hour during the second full turn.
 START_US = 3_600_000_000 - 150_000

@@ -8,7 +8,7 @@ from anywherevla.perception.detection import Detection
 from anywherevla.robots.interface import LidarScan
 from anywherevla.sim.simulator import HermesBotSimulation
 from anywherevla.sim.world import parse_world
-from tests.mapping.sim_frames import sim_frame
+from tests.navigation.mapping.sim_frames import sim_frame
 
 
 def table_world(start, yaw_deg, objects=None):

@@ -6,7 +6,7 @@ import pytest
 from anywherevla.navigation.footprint import FootprintConfig
 from anywherevla.navigation.mapping.grids import OCCUPIED, UNKNOWN
 from anywherevla.navigation.motion.costmap import Costmap, CostmapConfig
-from tests.motion import RES, snapshot, walled_room
+from tests.navigation.motion import RES, snapshot, walled_room
 
 
 def _single_obstacle(size: int = 41) -> tuple[np.ndarray, tuple[int, int]]:

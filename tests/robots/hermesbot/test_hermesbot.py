@@ -20,8 +20,8 @@ from anywherevla.sim.twin.serial_cable import SerialCable
 from anywherevla.sim.twin.servo_bus import GOAL_POS, TORQUE
 from anywherevla.sim.twin.so101_arm import SO101_IDS, calibrated_arm, degrees_to_steps
 from anywherevla.sim.twin.vlp16_packets import packet_stream
-from tests.robots.base_checks import wait_until
-from tests.robots.lidar_room import Room
+from tests.robots.hermesbot.base_checks import wait_until
+from tests.robots.hermesbot.lidar_room import Room
 
 
 def pattern(width=640, height=480):

@@ -20,7 +20,7 @@ from anywherevla.navigation.motion.navigator import (
     register_recovery,
 )
 from anywherevla.robots.interface import Pose2D
-from tests.motion import RES, snapshot, wall_x, walled_room
+from tests.navigation.motion import RES, snapshot, wall_x, walled_room
 
 # ----- a kinematic robot and a fixed map: the navigator's logic without the simulator ---------------------
 

@@ -9,7 +9,7 @@ from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.follower import FollowerConfig, FollowStatus, RegulatedPurePursuit
 from anywherevla.navigation.motion.planner import GlobalPlanner
 from anywherevla.robots.interface import Pose2D
-from tests.motion import snapshot, wall_x, walled_room
+from tests.navigation.motion import snapshot, wall_x, walled_room
 
 DT = 0.1
 

@@ -18,7 +18,7 @@ from anywherevla.navigation.motion.moving_obstacles import (
     with_turns,
 )
 from anywherevla.robots.interface import LidarScan
-from tests.motion import RES, snapshot, walled_room
+from tests.navigation.motion import RES, snapshot, walled_room
 
 ROOM = (8.0, 4.0)  # metres; one-cell walls at the border
 

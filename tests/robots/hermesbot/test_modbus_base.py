@@ -12,7 +12,7 @@ from anywherevla.robots.hermesbot.config_hermesbot import ModbusBaseConfig
 from anywherevla.robots.hermesbot.modbus_base import ModbusBase
 from anywherevla.sim.twin.motor_controllers import GEAR_RATIO, SPEED_MODE, ModbusControllers
 from anywherevla.sim.twin.serial_cable import SerialCable
-from tests.robots import base_checks
+from tests.robots.hermesbot import base_checks
 
 TICKS_PER_REV = 3840.0
 

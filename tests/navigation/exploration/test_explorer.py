@@ -344,7 +344,7 @@ def test_waiting_with_the_goal_in_a_walkers_way_counts_against_the_goal(monkeypa
     from anywherevla.navigation.motion.costmap import Costmap
     from anywherevla.navigation.motion.navigator import NavigationResult
     from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
+    from tests.navigation.motion import snapshot, walled_room
 
     monkeypatch.setattr(explorer_module, "select_frontier_goal", lambda *args: FrontierSelection(None, []))
     costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 2.4)))
@@ -526,7 +526,7 @@ def test_a_frontier_goal_in_a_walkers_way_is_moved_beside_it():
     from anywherevla.navigation.motion.moving_obstacles import KeepOut, keep_out_deadlines
     from anywherevla.navigation.motion.navigator import NavigatorConfig
     from anywherevla.navigation.motion.planner import GlobalPlanner
-    from tests.motion import snapshot, walled_room
+    from tests.navigation.motion import snapshot, walled_room
 
     config = NavigatorConfig()
     costmap = Costmap.from_snapshot(snapshot(walled_room(8.0, 2.4)), config.costmap)  # a corridor, y 0..2.4
@@ -557,7 +557,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
     from anywherevla.navigation.motion.costmap import Costmap
     from anywherevla.navigation.motion.navigator import MOVING_OBSTACLE, NavigationResult
     from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
+    from tests.navigation.motion import snapshot, walled_room
 
     costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 2.4)))
     lane = np.zeros(costmap.shape, dtype=bool)
@@ -606,7 +606,7 @@ def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):
     from anywherevla.navigation.footprint import FootprintConfig
     from anywherevla.navigation.motion.navigator import NavigatorConfig
     from anywherevla.robots.interface import Pose2D
-    from tests.motion import snapshot, walled_room
+    from tests.navigation.motion import snapshot, walled_room
 
     far = FrontierCandidate(np.array([3.0, 1.0]), 0.0, 100, np.array([3.5, 1.0]), 40, 3.0)
 
@@ -661,7 +661,7 @@ def test_a_frontier_goal_at_the_edge_of_a_walls_lethal_zone_is_moved_clear_of_it
     from anywherevla.navigation.motion.costmap import Costmap
     from anywherevla.navigation.motion.navigator import NavigatorConfig
     from anywherevla.navigation.motion.planner import GlobalPlanner
-    from tests.motion import snapshot, walled_room
+    from tests.navigation.motion import snapshot, walled_room
 
     config = NavigatorConfig()
     costmap = Costmap.from_snapshot(snapshot(walled_room(6.0, 4.0)), config.costmap)  # wall cells y 0..0.08

@@ -57,7 +57,7 @@ demo: install
 	  --world apartment --out outputs/demo
 
 test: install
-	$(PY) -m pytest -q -n 2 --dist loadfile tests
+	$(PY) -m pytest -q -n 2 --dist worksteal tests
 
 bench: install
 	$(PY) benchmarks/sim_speed.py --out outputs/bench_sim.json

@@ -227,6 +227,7 @@ def test_owlv2_weights_missing_from_the_cache_say_how_to_fetch_them(rig, tmp_pat
 def test_commands_are_read_one_after_another(monkeypatch):
     class Args:
         instruction = None
+        detector = "owlv2"
 
     monkeypatch.setattr(sys, "stdin", io.StringIO("find the bottle\nfly to the moon\nfind the cup\n\nfind the can\n"))
     commands = list(deploy._commands(Args()))

@@ -14,7 +14,7 @@ from pathlib import Path
 from anywherevla.sim.twin.servo_bus import HOMING, MAX_LIMIT, MIN_LIMIT, FeetechBus, _sign_magnitude
 from anywherevla.sim.twin.so101_arm import SO101_IDS
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 START_STEPS = {i: 1900 + 25 * i for i in SO101_IDS.values()}  # the arm resting near its middle
 LOW, HIGH = 600, 700  # how far each joint is moved below and above the middle
 

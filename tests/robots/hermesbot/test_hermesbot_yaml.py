@@ -10,7 +10,7 @@ from lerobot.scripts.lerobot_record import RecordConfig
 import anywherevla.lerobot_types  # noqa: F401  (registers the types)
 from anywherevla.robots.hermesbot import HermesBotConfig, HermesBotTeleopConfig
 
-YAML = Path(__file__).resolve().parents[2] / "configs" / "hermesbot.yaml"
+YAML = Path(__file__).resolve().parents[3] / "configs" / "hermesbot.yaml"
 
 
 def test_the_description_is_the_defaults_plus_the_robots_own():

@@ -15,7 +15,7 @@ from anywherevla.sim.twin.motor_controllers import ModbusControllers
 from anywherevla.sim.twin.serial_cable import SerialCable
 from anywherevla.sim.twin.so101_arm import SO101_IDS, calibrated_arm, degrees_to_steps
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[3]
 TASK = "Pick up the bottle and place it in the blue box"
 LEADER_POSE_DEG = {"shoulder_pan": -20.0, "elbow_flex": 30.0, "gripper": 60.0}
 CAMERAS = (

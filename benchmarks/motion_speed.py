@@ -6,7 +6,7 @@ The occupancy grid is drawn from the world file's geometry (walls, furniture) at
 the rooms and unknown around, on a lattice as large as the mapping grids grow to (the LiDAR's 12 m
 clearing range plus the 4 m growth margin on every side), so the costmap's crop is measured too.
 
-Targets (DESIGN.md: every module >= 10 Hz): a global plan across the map <= 30 ms median; a follower
+Targets (the paper runs every module at 10 Hz or more): a global plan across the map <= 30 ms median; a follower
 step <= 1 ms median. Reported as well: the costmap build, the distance field from the start (one
 Dijkstra, what the explorer's frontier checks cost), the path lengths to 15 candidates from it, and
 the navigator's sensing per control cycle (costmap; with a person walking, its timed keep-out too).

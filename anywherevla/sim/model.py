@@ -4,7 +4,7 @@ HermesBot in the simulator:
 - base: a two-wheel differential drive. Its pose is three joints (x, y in the world, yaw) driven by
   velocity servos that enforce the non-holonomic motion (no sideways velocity); contacts with walls and
   furniture stop it. Wheels are drawn, not simulated: wheel odometry is computed from the base motion.
-- arm: SO-101 from its published kinematics (link lengths and masses in shared/NOTES.md), built from
+- arm: SO-101 from its published kinematics (the published URDF's link lengths and masses), built from
   primitives, position servos with the STS3215's torque limit. Zero pose: the arm stands straight up;
   positive shoulder_lift / elbow_flex / wrist_flex bend it forward. The gripper is two sliding jaws
   that hold objects by contact and friction only.

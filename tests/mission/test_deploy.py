@@ -386,7 +386,7 @@ def _anywherevla_imports(path: Path) -> set[str]:
 
 def test_the_robot_side_reads_no_simulator():
     """The deploy path imports neither the simulator nor the evaluation, at module level or in a function."""
-    for module in ("deploy", "session"):
+    for module in ("deploy", "preflight", "session"):
         imports = _anywherevla_imports(REPO / "anywherevla" / "mission" / f"{module}.py")
         assert imports and not [n for n in imports if n.startswith(("anywherevla.sim", "anywherevla.eval"))]
 

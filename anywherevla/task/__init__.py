@@ -2,8 +2,9 @@
 
 - :func:`parse_instruction` (``parser.py``): an instruction -> :class:`TaskGraph` (``graph.py``), or a
   :class:`TaskParseError` (``parse_errors.py``) saying what was not understood and giving an instruction that
-  works; the parser reads tokens and clauses (``clause_reader.py``, word tables in ``lexicon.py``) and builds
-  the graph from them (``graph_builder.py``); ``corpus.py`` checks it on a corpus of everyday phrasings;
+  works; the parser reads tokens and clauses (``tokenizer.py``), each clause's grammar (``clause_reader.py``)
+  and its noun phrases (``noun_phrases.py``), with word tables in ``lexicon.py``, and builds the graph from
+  them (``graph_builder.py``); ``corpus.py`` checks it on a corpus of everyday phrasings;
 - :class:`Grounder` (``grounding.py``): which mapped object is the one the instruction means, from its class,
   colour and relations (on a furniture type or the floor, in a room, near an object or furniture), with the
   furniture types' priors in ``support.py``.

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-from anywherevla.task.clause_reader import Clause, NounPhrase
+from anywherevla.task.clause_reader import Clause
 from anywherevla.task.graph import (
     ApproachNode,
     Destination,
@@ -26,6 +26,7 @@ from anywherevla.task.graph import (
     TaskGraph,
 )
 from anywherevla.task.lexicon import BRING, FIND, GOTO, IN, INTO, LOCATED, NEAR, ON, ONTO, PICK, PLACE, RETURN
+from anywherevla.task.noun_phrases import NounPhrase
 from anywherevla.task.parse_errors import TaskParseError, describe_destination, kind_words, target_word
 
 if TYPE_CHECKING:

@@ -8,6 +8,7 @@ colours) are the project's vocabulary (:mod:`anywherevla.vocabulary`), not these
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
 # The six actions a clause can ask for, and the seventh kind of clause: a statement of where the object is
 # ("It should be on the desk.")
@@ -116,6 +117,15 @@ class PhraseTable:
         if i >= len(words):
             return None
         return next((e for e in self._by_first.get(words[i], ()) if tuple(words[i : i + len(e)]) == e), None)
+
+
+def longest_entry[T](words: list[str], i: int, table: Mapping[tuple[str, ...], T]) -> tuple[tuple[str, ...], T | None]:
+    """(the longest key of ``table``, up to five words, that ``words`` holds at ``i``, its value) or ((), None)."""
+    for n in (5, 4, 3, 2, 1):
+        key = tuple(words[i : i + n])
+        if len(key) == n and key in table:
+            return key, table[key]
+    return (), None
 
 
 _GOOD = ("great", "nice", "lovely", "helpful", "awesome", "wonderful", "good", "perfect")

@@ -7,8 +7,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from anywherevla.task.clause_reader import Clause, NounPhrase
+    from anywherevla.task.clause_reader import Clause
     from anywherevla.task.graph import Destination
+    from anywherevla.task.noun_phrases import NounPhrase
 
 EXAMPLE = "Pick up the bottle and place it in the blue box. And bring the bottle to me."
 

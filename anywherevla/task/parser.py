@@ -3,8 +3,9 @@
 The paper's template is "Pick up the bottle and place it in the blue box. And bring the bottle to me."; this
 parser reads it and its everyday variants in six steps:
 
-1-4. tokens, clauses, each clause's grammar and its noun phrases (:mod:`anywherevla.task.clause_reader`, with
-     the word tables of :mod:`anywherevla.task.lexicon`);
+1-2. tokens and clauses (:mod:`anywherevla.task.tokenizer`);
+3-4. each clause's grammar (:mod:`anywherevla.task.clause_reader`) and its noun phrases
+     (:mod:`anywherevla.task.noun_phrases`), with the word tables of :mod:`anywherevla.task.lexicon`;
 5-6. the clauses merged into one task and its graph (:mod:`anywherevla.task.graph_builder`).
 
 Anything not understood raises :class:`TaskParseError` (:mod:`anywherevla.task.parse_errors`) naming the words
@@ -25,6 +26,7 @@ from anywherevla.task.clause_reader import ClauseReader
 from anywherevla.task.graph import TaskGraph
 from anywherevla.task.graph_builder import GraphBuilder
 from anywherevla.task.parse_errors import EXAMPLE, TaskParseError
+from anywherevla.task.tokenizer import instruction_tokens, split_clauses
 from anywherevla.vocabulary import ROOM_NAMES, furniture_words, known_object_classes, normalize_text
 
 __all__ = [
@@ -101,7 +103,7 @@ class RuleBasedParser:
             if key:
                 furniture[key] = (*furniture.get(key, ()), name)
         reader = ClauseReader(text, rooms, self.object_classes, self.open_vocabulary, furniture)
-        clauses = [reader.clause(words) for words in reader.clauses()]
+        clauses = [reader.clause(words) for words in split_clauses(instruction_tokens(text))]
         if not clauses:
             raise TaskParseError(
                 f"did not understand {text.strip()!r}: it asks for nothing to be done "

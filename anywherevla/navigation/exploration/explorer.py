@@ -2,11 +2,8 @@
 found or no valid frontier is left.
 
 Guards against the failure modes frontier explorers are known for:
-- a goal that cannot be reached (no path, stuck, timeout, no progress) is blacklisted with a radius,
-  and the reason is logged; "no progress" is the path left to the goal not getting shorter for a while
-  (not the time since it was chosen: a far goal is not given up while the robot drives to it), and the
-  time spent giving way to people does not count, unless the goal lies in the walker's way; the point
-  the robot drove to and the frontier's own point are both blacklisted;
+- a goal that cannot be reached is blacklisted (:mod:`~anywherevla.navigation.exploration.goal_tracking`
+  keeps the blacklist and the rule for "no progress");
 - goals are ranked by the length of the planned path to them, not the straight line (a frontier behind
   a wall is far, however near it looks);
 - no oscillation between goals: at a re-evaluation the current goal is kept unless a new one is
@@ -41,28 +38,19 @@ from anywherevla.navigation.exploration.frontiers import (
     frontier_mask,
     select_frontier_goal,
 )
+from anywherevla.navigation.exploration.goal_tracking import (
+    GOAL_IN_WALKWAY,
+    GOAL_MOVED_FAILURES,
+    GoalProgress,
+    GoalTracker,
+    covers,
+)
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.navigation.motion.costmap import Costmap
 from anywherevla.navigation.motion.navigator import MOVING_OBSTACLE
 from anywherevla.robots.interface import Pose2D
 
 logger = logging.getLogger(__name__)
-
-# The robot waits for a walker to pass, and its goal lies in the walker's way (selected before the walker
-# was in view): the goal is selected and snapped again, beside the way where there is room (once per
-# place: where there is none, the robot goes on waiting for its turn)
-GOAL_IN_WALKWAY = "goal in a walker's way"
-TRANSIENT_FAILURES = (
-    "stuck",
-    "timeout",
-    "no progress",
-    "no path",
-    "goal in collision",
-    MOVING_OBSTACLE,
-    GOAL_IN_WALKWAY,
-)
-# The navigator's reasons for a goal that is not where the robot can stand (on the map as it is now)
-GOAL_MOVED_FAILURES = ("goal in collision", "goal in unknown space", GOAL_IN_WALKWAY)
 
 
 @dataclass
@@ -169,10 +157,9 @@ class Explorer:
         self.mapper = mapper
         self.navigator = navigator
         self.config = config or ExplorerConfig()
-        self._blacklist: list[tuple[np.ndarray, str]] = []
+        self.goals = GoalTracker(self.config)
         self.last_selection: FrontierSelection | None = None
         self._snapped: dict[tuple, np.ndarray] = {}  # frontier goal -> the reachable point driven to
-        self._walkway_goals: list[np.ndarray] = []  # goals given up once for lying in a walker's way
         self.search_failed = False  # the last selection could not search paths from the robot's cell
 
     # ----- public -----------------------------------------------------------------------------------
@@ -239,12 +226,12 @@ class Explorer:
                 continue
             waits = 0
             if goal is None:
-                transient = [b for b in self._blacklist if b[1] in TRANSIENT_FAILURES]
+                transient = self.goals.transient()
                 if selection.candidates and not transient:
                     return self._finish(result, target_class is None, "no reachable frontier", elapsed())
                 if transient and retries > 0:
                     retries -= 1
-                    self._blacklist = [b for b in self._blacklist if b[1] not in TRANSIENT_FAILURES]
+                    self.goals.forgive_transient()
                     logger.info("exploration: retrying %d goals that failed for transient reasons", len(transient))
                     continue
                 if selection.candidates:  # frontiers are left, none of them reachable
@@ -261,18 +248,17 @@ class Explorer:
             state = {
                 "next_eval": clock.now() + c.reevaluate_period_s,
                 "next_check": clock.now() + c.goal_check_period_s,
-                "best_m": math.inf,  # the shortest path left to the goal so far
-                "progress_s": 0.0,  # driving time (not giving way) when it was last got shorter
-                "yielded_s": 0.0,  # the navigation's time giving way, as last seen
-                "excused_s": 0.0,  # of it, the time not counted against the goal
             }
+            progress = GoalProgress()
 
-            def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, goal_config=goal_config):
+            def should_stop(run, goal=goal, goal_xy=goal_xy, state=state, progress=progress, goal_config=goal_config):
                 if found() is not None:
                     return "target found"
-                if self._no_progress(run, state, goal_xy):
+                if self.goals.no_progress(run, progress, goal_xy):
                     return "no progress"
-                if run.last_failure == MOVING_OBSTACLE and self._walkway_goal(run.static_costmap, run.walkway, goal_xy):
+                if run.last_failure == MOVING_OBSTACLE and self.goals.walkway_goal(
+                    run.static_costmap, run.walkway, goal_xy
+                ):
                     return GOAL_IN_WALKWAY
                 if run.now() >= state["next_eval"]:
                     state["next_eval"] = run.now() + c.reevaluate_period_s
@@ -287,7 +273,7 @@ class Explorer:
             nav = self.navigator.navigate_to(
                 Pose2D(float(goal_xy[0]), float(goal_xy[1]), goal.yaw),
                 timeout_s=min(
-                    self._goal_budget_s(goal) + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())
+                    self.goals.budget_s(goal) + c.goal_yield_allowance_s + 5.0, max(1.0, timeout - elapsed())
                 ),
                 should_stop=should_stop,
             )
@@ -302,55 +288,30 @@ class Explorer:
                 key = ("reached", *np.round(goal.xy, 1))
                 interrupted[key] = interrupted.get(key, 0) + 1
                 if interrupted[key] >= 2:
-                    self._ban(goal.xy, "frontier persists after arrival")
+                    self.goals.ban(goal.xy, "frontier persists after arrival")
                 else:
                     self._blacklist_if_still_frontier(goal.xy, center, goal_config)
             elif nav.reason in ("frontier gone", "better frontier"):
                 given_up.append(goal_xy)
                 same = np.linalg.norm(np.array(given_up) - goal_xy, axis=1) < c.blacklist_radius_m
                 if same.sum() >= 3:  # the same goal keeps coming back without being reached
-                    self._ban_goal(goal, goal_xy, "no progress")
+                    self.goals.ban_goal(goal, goal_xy, "no progress")
             elif nav.reason in GOAL_MOVED_FAILURES:
                 # the map around the goal changed since it was snapped: select and snap it again
                 key = ("moved", *np.round(goal.xy, 1))
                 interrupted[key] = interrupted.get(key, 0) + 1
                 if interrupted[key] > c.goal_collision_reselects:
                     result.goals_failed += 1
-                    self._ban_goal(goal, goal_xy, nav.reason)
+                    self.goals.ban_goal(goal, goal_xy, nav.reason)
             else:
                 result.goals_failed += 1
-                self._ban_goal(goal, goal_xy, nav.reason)
+                self.goals.ban_goal(goal, goal_xy, nav.reason)
         target = found()
         if target is not None:
             return self._finish(result, True, "target found", elapsed(), target)
         return self._finish(result, False, "timeout", elapsed())
 
     # ----- steps ------------------------------------------------------------------------------------
-    def _no_progress(self, run, state: dict, goal_xy: np.ndarray) -> bool:
-        """Whether the path left to the goal has not got ``goal_progress_m`` shorter for ``goal_timeout_s`` of
-        driving. Time spent giving way to people, up to ``goal_yield_allowance_s`` a goal, does not count,
-        unless the goal lies in the walker's way (:attr:`NavigationRun.walkway`) meanwhile: the robot then
-        waits for a turn that a person pacing a corridor may never give it."""
-        c = self.config
-        waited_s = run.yielded_s - state["yielded_s"]
-        state["yielded_s"] = run.yielded_s
-        if waited_s > 0 and not _covers(run.walkway, run.static_costmap, goal_xy):
-            state["excused_s"] += waited_s
-        driving_s = run.now() - run.t0 - min(state["excused_s"], c.goal_yield_allowance_s)
-        left = run.remaining_path_length_m()
-        if left is not None and left <= state["best_m"] - c.goal_progress_m:
-            state["best_m"], state["progress_s"] = left, driving_s
-        return driving_s - state["progress_s"] > c.goal_timeout_s
-
-    def _goal_budget_s(self, goal: FrontierCandidate) -> float:
-        """The driving time a navigation to the goal gets: ``goal_timeout_s`` beyond its planned path's
-        length at ``goal_travel_speed_mps`` (``goal_timeout_s`` alone when not planned)."""
-        c = self.config
-        length = goal.path_length_m
-        if length is None or not math.isfinite(length):
-            return c.goal_timeout_s
-        return c.goal_timeout_s + length / c.goal_travel_speed_mps
-
     def _planning_field(self, snapshot, pose: Pose2D):
         """The distance field from the robot and the walkers' ways, on the costmap the navigator plans on:
         without the cells a person has just walked through (else a robot a person has just passed is
@@ -386,7 +347,7 @@ class Explorer:
             (pose.x, pose.y),
             center,
             frontier,
-            blacklisted=self._is_banned,
+            blacklisted=self.goals.is_banned,
             path_lengths=lambda goals: self._path_lengths(field_, walkway, goals, record=True),
         )
         self.search_failed = not field_.ok
@@ -394,7 +355,7 @@ class Explorer:
             logger.info("exploration: no path search from the robot's cell (%s); waiting", field_.reason)
         else:
             for unreachable in selection.rejected_unreachable:
-                self._ban(unreachable.xy, "no path")
+                self.goals.ban(unreachable.xy, "no path")
         self.last_selection = selection
         return selection
 
@@ -410,7 +371,7 @@ class Explorer:
         reachable_goal = bool(field_.reachable(goal_xy[None, :])[0])
         min_distance = costmap.lethal_distance_m + self.config.goal_clearance_m
         roomy_goal = float(costmap.obstacle_distance_at(goal_xy)) >= min_distance
-        in_way = _covers(walkway, costmap, goal_xy)
+        in_way = covers(walkway, costmap, goal_xy)
         if reachable_goal and roomy_goal and not in_way:
             return goal_xy
         r = int(np.ceil(self.config.goal_snap_radius_m / costmap.resolution_m))
@@ -445,14 +406,6 @@ class Explorer:
         k = int(np.argmin(d))
         return xy[k] if d[k] <= self.config.goal_snap_radius_m else None
 
-    def _walkway_goal(self, costmap: Costmap | None, walkway: np.ndarray | None, xy: np.ndarray) -> bool:
-        """Whether the goal lies in a tracked walker's way, the first time at this place (within the
-        blacklist radius); it is remembered, so that a goal selected there again is waited for."""
-        if self._is_near(self._walkway_goals, xy)[0] or not _covers(walkway, costmap, xy):
-            return False
-        self._walkway_goals.append(np.asarray(xy, dtype=np.float64))
-        return True
-
     def _relaxed(self, frontier: FrontierConfig) -> FrontierConfig:
         c = self.config
         return replace(
@@ -474,7 +427,7 @@ class Explorer:
         path from here is left to the navigator (a person may be standing in the way)."""
         snapshot = self.mapper.snapshot()
         pose = run.pose
-        selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self._is_banned)
+        selection = select_frontier_goal(snapshot, (pose.x, pose.y), center, frontier, None, self.goals.is_banned)
         if not selection.candidates or self._frontier_gone(snapshot, goal, frontier):
             return "frontier gone"
         far = [c for c in selection.candidates if np.linalg.norm(c.xy - goal_xy) > 1.0]
@@ -509,10 +462,10 @@ class Explorer:
     def _blacklist_if_still_frontier(self, goal_xy: np.ndarray, center, frontier: FrontierConfig) -> None:
         pose = self.mapper.pose
         selection = select_frontier_goal(
-            self.mapper.snapshot(), (pose.x, pose.y), center, frontier, None, self._is_banned
+            self.mapper.snapshot(), (pose.x, pose.y), center, frontier, None, self.goals.is_banned
         )
         if any(np.linalg.norm(c.xy - goal_xy) < self.config.blacklist_radius_m for c in selection.candidates):
-            self._ban(goal_xy, "frontier persists after arrival")
+            self.goals.ban(goal_xy, "frontier persists after arrival")
 
     def _stand(self, duration_s: float) -> None:
         clock = self.robot.clock
@@ -533,36 +486,9 @@ class Explorer:
             self.mapper.step()
         self.robot.stop_base()
 
-    # ----- blacklist --------------------------------------------------------------------------------
-    def _ban(self, xy, reason: str) -> None:
-        xy = np.asarray(xy, dtype=np.float64)
-        if self._is_banned(xy[None, :])[0]:
-            return
-        self._blacklist.append((xy, reason))
-        logger.info("exploration: blacklisted the goal (%.2f, %.2f): %s", xy[0], xy[1], reason)
-
-    def _ban_goal(self, goal: FrontierCandidate, goal_xy: np.ndarray, reason: str) -> None:
-        """Blacklist a goal given up: where the robot drove for it (``goal_xy``) and the frontier's own goal
-        point, which selection judges candidates by; a snap moves a goal up to ``goal_snap_radius_m``, more
-        than the blacklist radius, and banning the snapped point alone would let the same frontier be
-        chosen again."""
-        self._ban(goal_xy, reason)
-        self._ban(goal.xy, reason)
-
-    def _is_banned(self, goals: np.ndarray) -> np.ndarray:
-        return self._is_near([b[0] for b in self._blacklist], goals)
-
-    def _is_near(self, places: list[np.ndarray], goals: np.ndarray) -> np.ndarray:
-        """(K,) whether each goal is within the blacklist radius of one of the places."""
-        goals = np.asarray(goals, dtype=np.float64).reshape(-1, 2)
-        if not places:
-            return np.zeros(len(goals), dtype=bool)
-        d = np.linalg.norm(goals[:, None, :] - np.array(places)[None], axis=2)
-        return np.min(d, axis=1) < self.config.blacklist_radius_m
-
     @property
     def blacklist(self) -> list[tuple[float, float, str]]:
-        return [(float(xy[0]), float(xy[1]), reason) for xy, reason in self._blacklist]
+        return self.goals.blacklist
 
     def _finish(
         self, result: ExplorationResult, success: bool, reason: str, time_s: float, target: SemanticObject | None = None
@@ -572,14 +498,6 @@ class Explorer:
         result.blacklisted = self.blacklist
         logger.info("exploration ended: %s after %.1f s", reason, time_s)
         return result
-
-
-def _covers(mask: np.ndarray | None, costmap: Costmap | None, xy: np.ndarray) -> bool:
-    """Whether the costmap cell under ``xy`` is set in ``mask`` (no mask or no costmap: nothing is)."""
-    if mask is None or costmap is None:
-        return False
-    rc = costmap.world_to_cell(xy)
-    return bool(costmap.contains_cell(rc)) and bool(mask[rc[0], rc[1]])
 
 
 def _with_radius(config: FrontierConfig, radius_m: float) -> FrontierConfig:

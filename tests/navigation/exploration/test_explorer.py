@@ -133,7 +133,7 @@ def test_a_goal_reached_at_once_again_and_again_is_given_up(monkeypatch):
     def snapped_select(center, frontier):
         # the reachable point the goal moved to, farther from it than the blacklist radius
         explorer._snapped[(3.0, 0.0)] = np.array([3.0, 0.7])
-        return select(None, None, None, None, None, explorer._is_banned)
+        return select(None, None, None, None, None, explorer.goals.is_banned)
 
     monkeypatch.setattr(explorer, "_select", snapped_select)
     result = explorer.explore(target_class=None)
@@ -165,7 +165,7 @@ def test_a_goal_snapped_far_from_its_frontier_is_not_chosen_again_after_it_faile
     explorer = Explorer(robot, mapper, _Navigator(), config)
 
     def select(center, frontier):
-        if explorer._is_banned(frontier_goal.xy[None])[0]:
+        if explorer.goals.is_banned(frontier_goal.xy[None])[0]:
             return FrontierSelection(None, [])
         explorer._snapped[(3.0, 0.0)] = np.array([3.0, 0.6])  # out of a wall's inflation, 0.6 m aside
         return FrontierSelection(frontier_goal, [frontier_goal])
@@ -434,7 +434,7 @@ def test_a_far_goal_is_given_up_for_no_progress_only_when_its_path_stops_getting
     assert result.goals_failed == 1
     assert verdicts["timeout_s"] >= 30.0 + 12.0 / config.goal_travel_speed_mps + config.goal_yield_allowance_s
     # a goal without a planned path gets goal_timeout_s alone for the navigation's limit
-    assert explorer._goal_budget_s(near) == config.goal_timeout_s
+    assert explorer.goals.budget_s(near) == config.goal_timeout_s
 
 
 def test_a_goal_whose_frontier_is_seen_on_the_way_is_dropped_before_the_next_reevaluation(monkeypatch):
@@ -494,7 +494,7 @@ def test_a_goal_given_up_again_and_again_is_banned_though_its_point_jitters(monk
 
     def select(center, frontier):
         xy = np.array([3.0, 0.0]) + rng.uniform(-0.08, 0.08, 2)
-        if explorer._is_banned(xy[None])[0]:
+        if explorer.goals.is_banned(xy[None])[0]:
             return FrontierSelection(None, [])
         goal = FrontierCandidate(xy, 0.0, 100, np.array([3.5, 0.0]), 40, 3.0)
         return FrontierSelection(goal, [goal])

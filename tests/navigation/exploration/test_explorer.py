@@ -593,7 +593,7 @@ def test_a_goal_found_in_a_walkers_way_while_waiting_is_selected_again_once(monk
     # the first goal ends; the same place again is waited for (reached); a new place in the way ends again
     assert reasons == ["goal in a walker's way", None, "goal in a walker's way"], reasons
     assert result.goals_reached == 1 and result.goals_failed == 0
-    assert not explorer._walkway_goal(costmap, lane, np.array([1.0, 0.5]))  # beside the way
+    assert not explorer.goals.walkway_goal(costmap, lane, np.array([1.0, 0.5]))  # beside the way
 
 
 def test_frontiers_are_not_banned_when_no_path_search_can_start(monkeypatch):

@@ -162,7 +162,7 @@ def run_on_robot(args, deploy: DeployConfig | None = None) -> int:
             detector = load_detector(args.detector, args.detector_model)
             factory = load_policy_factory(settings.policy, proxy, detector)
             mission = build_mission(proxy, detector, settings, policy_factory=factory)
-            return _run_commands(args, config, mission, controls)
+            return _run_commands(args, config, mission, controls, deploy.key_poll_s)
         except BadInput as err:
             print(f"anywherevla: {err}", file=sys.stderr)
             return EXIT_BAD_INPUT
@@ -260,7 +260,7 @@ def _commands(args) -> Iterator[tuple[str, object]]:
         yield f"command_{count}", graph
 
 
-def _run_commands(args, config, mission: Mission, controls: OperatorControls) -> int:
+def _run_commands(args, config, mission: Mission, controls: OperatorControls, key_poll_s: float) -> int:
     from anywherevla.mission.progress import ProgressDisplay
     from anywherevla.mission.report import mission_record
     from anywherevla.mission.session import write_mission_outputs
@@ -274,7 +274,7 @@ def _run_commands(args, config, mission: Mission, controls: OperatorControls) ->
         ended = None
         wall = time.perf_counter()
         try:
-            with progress, KeyReader(_stdin_fd(), controls):
+            with progress, KeyReader(_stdin_fd(), controls, key_poll_s):
                 report = mission.run(graph)
         except StopRequested as err:
             ended, code = str(err), EXIT_NOT_DONE

@@ -227,7 +227,7 @@ class KeyReader:
     back after); with a pipe or a file as input it does nothing, and the keys a pipe carries are commands.
     """
 
-    def __init__(self, fd: int, controls: OperatorControls, poll_s: float = 0.05):
+    def __init__(self, fd: int, controls: OperatorControls, poll_s: float):
         self.fd, self.controls, self.poll_s = fd, controls, poll_s
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None

@@ -20,7 +20,7 @@ from anywherevla.config import AnywhereVLAConfig, with_overrides
 from anywherevla.mission.mission import Mission
 from anywherevla.mission.progress import ProgressDisplay
 from anywherevla.mission.report import mission_record
-from anywherevla.mission.session import build_mission, check_policy, write_mission_outputs
+from anywherevla.mission.session import SCRIPTED, build_mission, check_policy, write_mission_outputs
 from anywherevla.task import NamedRoom, TaskGraph
 
 MODULE_DEFINITIONS = {
@@ -79,7 +79,7 @@ def open_session(
     config = with_overrides(config if config is not None else AnywhereVLAConfig(), radius_m, policy, pose_source)
     radius_m = config.mission.explorer.frontier.exploration_radius_m
     check_policy(config.policy.path)
-    cameras = [] if config.policy.path == "scripted" else ["wrist", "base", "third_person"]
+    cameras = [] if config.policy.path == SCRIPTED else ["wrist", "base", "third_person"]
     placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
     robot = HermesBotSim(
         HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)

@@ -54,7 +54,7 @@ install: $(SYSTEM_STAMP) $(STAMP)
 
 demo: install
 	$(VENV)/bin/anywherevla run "Pick up the bottle and place it in the blue box. And bring the bottle to me." \
-	  --world apartment --out outputs/demo
+	  --world apartment --seed 0 --out outputs/demo
 
 test: install
 	$(PY) -m pytest -q -n 2 --dist worksteal tests

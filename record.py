@@ -91,8 +91,10 @@ def main() -> None:
 
     import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
     from anywherevla.sim.hermesbot_expert import install_record_hook
+    from anywherevla.sim.recording import install_sim_record_loop
 
     install_record_hook()
+    install_sim_record_loop()
     args = sys.argv[1:]
     if "--help" not in args and "-h" not in args:
         args = with_paper_defaults(args)

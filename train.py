@@ -16,7 +16,7 @@ See docs/training.md.
 
 import sys
 
-from anywherevla.policies.smolvla import train_main
+from anywherevla.policies.training import train_main
 
 if __name__ == "__main__":
     sys.exit(train_main())

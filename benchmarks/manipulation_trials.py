@@ -22,8 +22,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 def run_trial(world: str, seed: int, policy: str) -> dict:
     from anywherevla.policies.pick_place import base_frame
+    from anywherevla.policies.runner import run_policy
     from anywherevla.policies.scripted import ScriptedGraspPolicy
-    from anywherevla.policies.smolvla import run_policy
     from anywherevla.sim import HermesBotExpert, HermesBotExpertConfig, HermesBotSim, HermesBotSimConfig
     from anywherevla.sim.detector import SimulatedDetector
     from anywherevla.sim.hermesbot_expert import bind_record_events

@@ -265,7 +265,7 @@ def _bench_scripted(repeats: int) -> list[BenchRow]:
 
 def _bench_smolvla(repeats: int) -> list[BenchRow]:
     from anywherevla.eval.tiny_policy import build_tiny_smolvla_checkpoint
-    from anywherevla.policies.smolvla import CAMERA_SHAPE, SO101_JOINT_KEYS, VLA_CAMERAS, LeRobotPolicyRunner
+    from anywherevla.policies.runner import CAMERA_SHAPE, SO101_JOINT_KEYS, VLA_CAMERAS, LeRobotPolicyRunner
 
     with tempfile.TemporaryDirectory(prefix="anywherevla_bench_") as folder:
         checkpoint = build_tiny_smolvla_checkpoint(folder)

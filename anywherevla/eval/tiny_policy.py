@@ -20,7 +20,7 @@ def build_tiny_smolvla_checkpoint(folder: str | Path, seed: int = 0) -> Path:
     from lerobot.policies import make_pre_post_processors
     from lerobot.policies.smolvla.modeling_smolvla import SmolVLAPolicy
 
-    from anywherevla.policies.smolvla import CAMERA_SHAPE, SO101_JOINT_KEYS, VLA_CAMERAS
+    from anywherevla.policies.runner import CAMERA_SHAPE, SO101_JOINT_KEYS, VLA_CAMERAS
     from anywherevla.policies.tiny_vlm import build_tiny_vlm, tiny_smolvla_config
 
     folder = Path(folder)

@@ -37,7 +37,7 @@ from anywherevla.navigation.mapping.mapper import Mapper
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.navigation.motion.navigator import Navigator, NavigatorConfig
 from anywherevla.perception.close_look import object_points_near
-from anywherevla.policies.pick_place import PickPlaceError, base_frame
+from anywherevla.policies.pick_place import MotionCheck, PickPlaceConfig, PickPlaceError, base_frame
 from anywherevla.robots.hermesbot_description import MOTORS, STOW_POSE_DEG
 from anywherevla.robots.interface import Pose2D
 from anywherevla.task import Grounder, NamedRoom, TaskGraph
@@ -99,7 +99,9 @@ class Mission:
     policy_factory: ``(robot) -> policy`` with the runner protocol (``reset``, ``step(obs, task)``), and,
     for the scripted policy, ``prepare(class, estimate_base)`` and ``done``; rooms: the floor plan's named
     rooms in the map frame (for "the can in the kitchen"); on_tick(mission): called about every control
-    cycle (progress display, evaluation).
+    cycle (progress display, evaluation); motion: the pick-and-place motion the arm makes at the approach
+    pose (the scripted policy's, which the learned policies imitate): the approach only takes a pose from
+    which all of its waypoints are solvable.
     """
 
     def __init__(
@@ -110,8 +112,10 @@ class Mission:
         config: MissionConfig | None = None,
         rooms: list[NamedRoom] | None = None,
         on_tick: Callable[[Mission], None] | None = None,
+        motion: PickPlaceConfig | None = None,
     ):
         self.robot = robot
+        self.motion_check = MotionCheck(motion)
         self.mapper = mapper
         self.config = config or MissionConfig()
         footprint = self.config.footprint
@@ -229,7 +233,14 @@ class Mission:
                     ok &= np.linalg.norm(xy - other, axis=1) > c.approach_retry_separation_m
                 return ok
 
-            result = approach_pose(target.centroid, snapshot, c.approach, path_check=path_check, footprint=c.footprint)
+            result = approach_pose(
+                target.centroid,
+                snapshot,
+                c.approach,
+                path_check=path_check,
+                footprint=c.footprint,
+                motion_check=self.motion_check,
+            )
             if not result.success and attempt == 0:
                 why = self._unreachable_reason(target, result)
                 self._put_aside(target, why, report)
@@ -293,7 +304,7 @@ class Mission:
         return None, False
 
     def _manipulate(self, graph: TaskGraph, query: str, target: SemanticObject, report: MissionReport) -> bool:
-        from anywherevla.policies.smolvla import run_policy
+        from anywherevla.policies.runner import run_policy
 
         c = self.config
         self.phase = "manipulate"

@@ -2,7 +2,7 @@
 
 Around a connected robot and its detector: the pose source, the :class:`Mapper`, the manipulation policy
 (the scripted grasp or a LeRobot checkpoint such as SmolVLA, run by
-:class:`~anywherevla.policies.smolvla.LeRobotPolicyRunner`) and the :class:`Mission`; afterwards
+:class:`~anywherevla.policies.runner.LeRobotPolicyRunner`) and the :class:`Mission`; afterwards
 ``report.json`` and ``map.png``. What differs between the two (the simulated detector and the truth on one
 side, the drivers and the operator's safety on the other) stays with the caller.
 """
@@ -41,7 +41,7 @@ def make_policy_factory(policy: PolicyConfig, robot, detector) -> Callable:
             return ScriptedGraspPolicy(r, detector, policy.scripted)
 
         return scripted
-    from anywherevla.policies.smolvla import LeRobotPolicyRunner
+    from anywherevla.policies.runner import LeRobotPolicyRunner
 
     runner = LeRobotPolicyRunner.for_robot(policy.path, robot, policy.device, n_action_steps=policy.n_action_steps)
 
@@ -68,7 +68,9 @@ def build_mission(
     pose = make_pose_source(config.localization.source, robot, config.localization)
     mapper = Mapper(robot, detector, pose, [], config.mapper, footprint=config.mission.footprint)
     factory = policy_factory or make_policy_factory(config.policy, robot, mapper.detector)
-    return Mission(robot, mapper, factory, config.mission, rooms or [], on_tick=on_tick)
+    return Mission(
+        robot, mapper, factory, config.mission, rooms or [], on_tick=on_tick, motion=config.policy.scripted.motion
+    )
 
 
 def write_mission_outputs(out_dir: Path, record: dict, mission: Mission, title: str) -> None:

@@ -10,7 +10,9 @@ From the object estimate and the traversability grid:
    shifted sideways so the arm's base lines up with the object;
 5. slide along the edge (+-0.40 m in 0.05 m steps) and vary the yaw (0, +-5 deg); each candidate must
    be collision-free, keep the object in the arm's reach and have a feasible path. Surfaces with
-   several reachable edges (a table in the open) are tried edge by edge, nearest to the object first.
+   several reachable edges (a table in the open) are tried edge by edge, nearest to the object first;
+6. with a motion check, the arm's whole motion (pre-grasp, grasp, lift, carry, release) is planned from
+   the best candidates in turn: the pose returned is one from which every waypoint is solvable.
 It fails, with a reason, only when every candidate fails.
 """
 
@@ -62,6 +64,9 @@ class ApproachConfig:
     yaw_offsets_deg: tuple[float, ...] = (0.0, 5.0, -5.0)
     # Edges tried: the nearest one, then the other sides of the surface if it fails
     max_edges: int = 4
+    # With a motion check (the whole pick-and-place planned from the pose), at most this many of the
+    # best candidates are planned (each plan solves IK for every waypoint, ~0.5-1 s)
+    max_motion_checks: int = 6
 
 
 @dataclass(frozen=True)
@@ -148,9 +153,15 @@ def approach_pose(
     path_check: Callable[[np.ndarray], np.ndarray] | None = None,
     reach_model: ReachModel | None = None,
     footprint: FootprintConfig | None = None,
+    motion_check: Callable[[np.ndarray, Pose2D], str | None] | None = None,
 ) -> ApproachResult:
     """Where the base (``footprint``, default :class:`FootprintConfig`) should stand to grasp the object at
-    ``object_xyz`` (map frame)."""
+    ``object_xyz`` (map frame).
+
+    ``motion_check(object_xyz, pose)`` (e.g. :class:`anywherevla.policies.pick_place.MotionCheck`) plans the
+    arm's whole motion from a candidate that passed every other test and says why it cannot be done (None:
+    it can); the best ``config.max_motion_checks`` candidates are tried in order, so the pose returned is one
+    from which every waypoint of the motion is solvable, and a failure names the waypoint that was not."""
     config = config or ApproachConfig()
     radius_m = (footprint or FootprintConfig()).radius_m
     obj3 = np.asarray(object_xyz, dtype=np.float64)
@@ -173,6 +184,8 @@ def approach_pose(
     clearance = _clearance_m(grid)
     failures: dict[str, int] = {}
     checked = 0
+    motions_checked = 0
+    first_motion_failure = None
     for edge_point, normal in candidate_edges(obj, surface_xy, boundary, config):
         poses, reach = edge_candidates(obj, edge_point, normal, config, radius_m)
         checked += len(poses)
@@ -187,8 +200,15 @@ def approach_pose(
             feasible = np.asarray(path_check(poses[idx, :2]), dtype=bool)
             failures["no path"] = failures.get("no path", 0) + int((~feasible).sum())
             idx = idx[feasible]
-        if len(idx):
-            best = idx[0]  # candidates are ordered: smallest slide and yaw offset first
+        best, planned, motion_failure = _first_motion_ok(
+            obj3, poses, idx, motion_check, config.max_motion_checks - motions_checked
+        )
+        motions_checked += planned
+        first_motion_failure = first_motion_failure or motion_failure
+        if planned:
+            unsolved = planned - (best is not None)
+            failures["motion not solvable"] = failures.get("motion not solvable", 0) + unsolved
+        if best is not None:  # candidates are ordered: smallest slide and yaw offset first
             x, y, yaw = poses[best]
             return ApproachResult(
                 True,
@@ -201,7 +221,26 @@ def approach_pose(
                 failures,
             )
     reason = "every approach candidate failed: " + ", ".join(f"{k} {v}" for k, v in failures.items() if v)
+    if first_motion_failure is not None:
+        reason += f" (the best one's motion: {first_motion_failure})"
     return ApproachResult(False, reason, candidates_checked=checked, failures=failures)
+
+
+def _first_motion_ok(obj3, poses, idx, motion_check, budget: int):
+    """(index of the first candidate in ``idx`` whose motion ``motion_check`` solves, or None; motions
+    planned; the first failure's reason). Without a check the first candidate is taken as it is."""
+    if not len(idx):
+        return None, 0, None
+    if motion_check is None:
+        return int(idx[0]), 0, None
+    first_failure = None
+    for n, k in enumerate(idx[: max(budget, 0)]):
+        x, y, yaw = poses[k]
+        why = motion_check(obj3, Pose2D(float(x), float(y), float(yaw)))
+        if why is None:
+            return int(k), n + 1, first_failure
+        first_failure = first_failure or why
+    return None, min(len(idx), max(budget, 0)), first_failure
 
 
 def support_surface(

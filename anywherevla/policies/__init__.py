@@ -1,9 +1,10 @@
-"""Manipulation policies: SmolVLA (training recipe, checkpoint runner, offline tiny backbone), the scripted
+"""Manipulation policies: training recipes (SmolVLA, ACT), the checkpoint runner, an offline tiny SmolVLA, the scripted
 grasp policy, and the pick-and-place motion they share with the simulator expert."""
 
 from anywherevla.policies.pick_place import PickPlaceConfig, PickPlaceError, plan_pick_place
+from anywherevla.policies.runner import LeRobotPolicyRunner, PolicyRun, run_policy
 from anywherevla.policies.scripted import ScriptedGraspConfig, ScriptedGraspPolicy
-from anywherevla.policies.smolvla import LeRobotPolicyRunner, PolicyRun, make_train_config, run_policy
+from anywherevla.policies.training import make_train_config
 
 __all__ = [
     "LeRobotPolicyRunner",

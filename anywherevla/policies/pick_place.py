@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from anywherevla.robots.arm_kinematics import ArmKinematics
+from anywherevla.robots.arm_kinematics import ArmKinematics, ReachModel
 from anywherevla.robots.hermesbot_description import MOTORS, STOW_POSE_DEG, HermesBotGeometry
 
 GRIPPER_OPEN = 100.0
@@ -201,6 +201,81 @@ def _solve_waypoints(grasp, axis, noise, c: PickPlaceConfig, ik: ArmKinematics) 
 def _duration(config: PickPlaceConfig, name: str, rng: np.random.Generator, timing_noise: float) -> float:
     base = config.durations_s[name]
     return base * (1.0 + rng.uniform(-timing_noise, timing_noise)) if timing_noise > 0 else base
+
+
+class MotionCheck:
+    """The approach's test of a base pose: is every waypoint of the pick-and-place motion solvable from it?
+
+    ``check(object_xyz_map, base_pose)`` returns None when the whole motion plans (:func:`plan_pick_place`,
+    from the stow pose) for the object seen from that pose, else why not ("the 'pregrasp' waypoint ..."). The
+    grasp point alone being in reach is not enough: the pre-grasp behind the object or the lift above it can
+    be out of reach when the grasp is not.
+
+    A plan that fails costs seconds of IK (every grasp height, every initial guess), so the waypoints that
+    depend on the object are first compared with the arm's reach at their heights (a :class:`ReachModel` per
+    IK tolerance, cached): a pose whose pre-grasp, grasp or lift lies outside it for every grasp height is
+    refused at once; the others are planned in full.
+    """
+
+    def __init__(self, config: PickPlaceConfig | None = None, kinematics: ArmKinematics | None = None):
+        self.config = config or PickPlaceConfig()
+        self._kinematics = kinematics
+
+    @property
+    def kinematics(self) -> ArmKinematics:
+        if self._kinematics is None:
+            self._kinematics = ArmKinematics()
+        return self._kinematics
+
+    def __call__(self, object_xyz_map, base_pose) -> str | None:
+        obj = base_frame(object_xyz_map, base_pose)
+        why = self.outside_reach(obj)
+        if why is not None:
+            return why
+        try:
+            plan_pick_place(obj, STOW_POSE_DEG, self.config, self.kinematics)
+        except PickPlaceError as e:
+            return str(e)
+        return None
+
+    def outside_reach(self, object_xyz_base) -> str | None:
+        """Why no grasp height puts every object-dependent waypoint in the arm's reach (None: one does)."""
+        c, g = self.config, self.kinematics.geometry
+        obj = np.asarray(object_xyz_base, dtype=np.float64)
+        distance = float(np.hypot(obj[0] - g.arm_mount_xy_m[0], obj[1] - g.arm_mount_xy_m[1]))
+        first = None
+        for below in c.grasp_below_center_m:
+            grasp_z = obj[2] - below
+            points = (
+                ("pregrasp", distance - c.pregrasp_back_m, grasp_z + c.pregrasp_rise_m, c.via_tolerance_m),
+                ("reach", distance, grasp_z, c.grasp_tolerance_m),
+                ("lift", distance - c.lift_back_m, grasp_z + c.lift_m, c.via_tolerance_m),
+            )
+            for name, d, z, tolerance in points:
+                window = _reach_model(tolerance).horizontal_range(z)
+                if window is None or not window[0] - REACH_SLACK_M <= d <= window[1] + REACH_SLACK_M:
+                    reach = "nothing" if window is None else f"{window[0]:.2f}-{window[1]:.2f} m"
+                    first = first or (
+                        f"no IK solution for the '{name}' waypoint: {d:.2f} m out from the arm's base at {z:.2f} m "
+                        f"high, where the side grasp reaches {reach}"
+                    )
+                    break
+            else:
+                return None
+        return first
+
+
+# The reach windows are sampled every 2 cm: a waypoint this close outside one may still solve.
+REACH_SLACK_M = 0.02
+_REACH_MODELS: dict[float, ReachModel] = {}
+
+
+def _reach_model(position_tolerance_m: float) -> ReachModel:
+    """The side grasp's reach at one IK tolerance, shared by every MotionCheck of the process."""
+    key = round(position_tolerance_m, 4)
+    if key not in _REACH_MODELS:
+        _REACH_MODELS[key] = ReachModel(ArmKinematics(position_tolerance_m=position_tolerance_m))
+    return _REACH_MODELS[key]
 
 
 def base_frame(point_xyz_map, base_pose) -> np.ndarray:

@@ -6,7 +6,7 @@ plays the pick-and-place motion of :mod:`anywherevla.policies.pick_place`. It re
 robot's sensors, so it runs the same in the simulator and on the robot; it is the default in simulation
 and a baseline for SmolVLA.
 
-It has the runner protocol of :func:`anywherevla.policies.smolvla.run_policy`: ``reset()``,
+It has the runner protocol of :func:`anywherevla.policies.runner.run_policy`: ``reset()``,
 ``step(observation, task) -> action``, ``last_step_s``, plus ``done`` once the motion is over.
 """
 

@@ -23,7 +23,6 @@ from lerobot.utils.errors import DeviceNotConnectedError
 from anywherevla.robots.hermesbot_description import MOTORS
 from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
 from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
-from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH
 
 logger = logging.getLogger(__name__)
 
@@ -59,13 +58,13 @@ class SimClock:
 class SimulatedCamera:
     """One of the VLA cameras, rendered by MuJoCo on request (LeRobot robots expose a `cameras` dict)."""
 
-    def __init__(self, robot: HermesBotSim, name: str, fps: int):
+    def __init__(self, robot: HermesBotSim, name: str, fps: int, width: int, height: int):
         self._robot = robot
         self.name = name
-        self.width, self.height, self.fps = CAMERA_WIDTH, CAMERA_HEIGHT, fps
+        self.width, self.height, self.fps = width, height, fps
 
     def read(self):
-        return self._robot.simulation.render(self.name)
+        return self._robot.simulation.render(self.name, (self.width, self.height))
 
 
 class HermesBotSim(Robot):
@@ -79,7 +78,10 @@ class HermesBotSim(Robot):
         self.clock: SimClock | None = None
         self.episode = 0
         self.pickplace = None  # the current PickPlaceScene when config.scene == "pickplace"
-        self.cameras = {name: SimulatedCamera(self, name, config.fps) for name in config.camera_names}
+        self.cameras = {
+            name: SimulatedCamera(self, name, config.fps, config.camera_width, config.camera_height)
+            for name in config.camera_names
+        }
 
     # ----- features -------------------------------------------------------------------------------
     @property
@@ -91,7 +93,8 @@ class HermesBotSim(Robot):
 
     @property
     def _cameras_ft(self) -> dict[str, tuple]:
-        return {name: (CAMERA_HEIGHT, CAMERA_WIDTH, 3) for name in self.config.camera_names}
+        c = self.config
+        return {name: (c.camera_height, c.camera_width, 3) for name in c.camera_names}
 
     @cached_property
     def observation_features(self) -> dict[str, type | tuple]:

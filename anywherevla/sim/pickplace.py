@@ -17,6 +17,7 @@ import numpy as np
 
 from anywherevla.navigation.approach import ApproachConfig, approach_pose
 from anywherevla.navigation.mapping.grids import FREE, OCCUPIED, GridSnapshot
+from anywherevla.policies.pick_place import MotionCheck
 from anywherevla.robots.hermesbot_description import HermesBotGeometry
 from anywherevla.sim.ground_truth import floor_grid
 from anywherevla.sim.plane_geometry import distance_to_polygon
@@ -73,6 +74,7 @@ def make_pickplace_scene(
         raise WorldError(world.source, "objects", f"no object of class '{target_class}'; the world has {classes}")
     reasons = []
     low, high = PICK_SURFACE_TOP_M
+    motion_check = MotionCheck()  # the expert's motion: the scene's pose is one from which all of it solves
     for attempt in range(max_attempts):
         scene_seed = seed + ATTEMPT_SEED_STRIDE * attempt
         randomized = world.randomized(scene_seed)
@@ -81,7 +83,7 @@ def make_pickplace_scene(
             support = randomized.furniture_by_name(obj.on)
             if obj.cls != target_class or support.type not in PICK_SURFACES or not low <= support.top_z_m <= high:
                 continue
-            result = approach_pose(randomized.object_position(obj), grid, ApproachConfig())
+            result = approach_pose(randomized.object_position(obj), grid, ApproachConfig(), motion_check=motion_check)
             if not result.success:
                 reasons.append(f"seed {scene_seed}: {result.reason}")
                 continue

@@ -1,8 +1,8 @@
 """The pick-and-place at an approach pose as a gymnasium environment and a LeRobot env type.
 
 ``hermesbot_pickplace`` has the data set's features (state and action: the six SO-101 joints; cameras
-wrist, base, third_person at 640x480), so any LeRobot policy trained on HermesBot demonstrations is
-scored with the stock tool::
+wrist, base, third_person at 640x480, or lower with ``camera_width`` / ``camera_height``), so any LeRobot
+policy trained on HermesBot demonstrations is scored with the stock tool::
 
     lerobot-eval --env.type=hermesbot_pickplace --env.discover_packages_path=anywherevla \
         --policy.path=CHECKPOINT --eval.n_episodes=50 --eval.batch_size=1
@@ -23,7 +23,7 @@ from lerobot.envs.configs import EnvConfig
 from lerobot.utils.constants import ACTION, OBS_IMAGES, OBS_STATE
 
 from anywherevla.robots.hermesbot_description import ARM_JOINTS, ARM_LIMITS_DEG, MOTORS
-from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
+from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig, check_camera_size
 from anywherevla.sim.hermesbot_sim import HermesBotSim
 from anywherevla.sim.model import CAMERA_HEIGHT, CAMERA_WIDTH
 from anywherevla.sim.pickplace import object_in_box
@@ -49,6 +49,8 @@ class HermesBotPickPlaceEnv(gym.Env):
         fps: int = 15,
         render_mode: str = "rgb_array",
         render_camera: str = "third_person",
+        camera_width: int = CAMERA_WIDTH,
+        camera_height: int = CAMERA_HEIGHT,
     ):
         super().__init__()
         self.cameras = tuple(cameras)
@@ -63,11 +65,13 @@ class HermesBotPickPlaceEnv(gym.Env):
             target_class=target_class,
             use_base=False,
             camera_names=list(self.cameras),
+            camera_width=camera_width,
+            camera_height=camera_height,
             fps=fps,
             seed=0,
         )
         self.robot = HermesBotSim(self._config)
-        image = gym.spaces.Box(0, 255, (CAMERA_HEIGHT, CAMERA_WIDTH, 3), dtype=np.uint8)
+        image = gym.spaces.Box(0, 255, (camera_height, camera_width, 3), dtype=np.uint8)
         limits = np.array([ARM_LIMITS_DEG[j] for j in ARM_JOINTS] + [(0.0, 100.0)], dtype=np.float32)
         spaces = {"agent_pos": gym.spaces.Box(-np.inf, np.inf, (len(MOTORS),), dtype=np.float32)}
         if self.cameras:
@@ -118,13 +122,13 @@ if GYM_ID not in gym.registry:
     gym.register(id=GYM_ID, entry_point=f"{__name__}:HermesBotPickPlaceEnv")
 
 
-def _features(cameras) -> dict[str, PolicyFeature]:
+def _features(cameras, width: int, height: int) -> dict[str, PolicyFeature]:
     features = {
         ACTION: PolicyFeature(type=FeatureType.ACTION, shape=(len(MOTORS),)),
         "agent_pos": PolicyFeature(type=FeatureType.STATE, shape=(len(MOTORS),)),
     }
     for cam in cameras:
-        features[f"pixels/{cam}"] = PolicyFeature(type=FeatureType.VISUAL, shape=(CAMERA_HEIGHT, CAMERA_WIDTH, 3))
+        features[f"pixels/{cam}"] = PolicyFeature(type=FeatureType.VISUAL, shape=(height, width, 3))
     return features
 
 
@@ -136,6 +140,9 @@ class HermesBotPickPlaceEnvConfig(EnvConfig):
     episode_length: int = 300  # steps (20 s at 15 Hz; one demonstration takes about 12 s)
     world: str = "apartment"
     cameras: list[str] = field(default_factory=lambda: list(CAMERAS))
+    # The cameras' resolution: the policy's training data's (a data set recorded at 128x96 is scored at 128x96)
+    camera_width: int = CAMERA_WIDTH
+    camera_height: int = CAMERA_HEIGHT
     features: dict[str, PolicyFeature] = field(default_factory=dict)
     features_map: dict[str, str] = field(default_factory=dict)
 
@@ -143,7 +150,8 @@ class HermesBotPickPlaceEnvConfig(EnvConfig):
         unknown = set(self.cameras) - set(CAMERAS)
         if unknown:
             raise ValueError(f"unknown camera {sorted(unknown)}; HermesBot has {', '.join(CAMERAS)}")
-        self.features = _features(self.cameras)
+        check_camera_size(self.camera_width, self.camera_height)
+        self.features = _features(self.cameras, self.camera_width, self.camera_height)
         self.features_map = {ACTION: ACTION, "agent_pos": OBS_STATE}
         self.features_map.update({f"pixels/{cam}": f"{OBS_IMAGES}.{cam}" for cam in self.cameras})
 
@@ -163,4 +171,6 @@ class HermesBotPickPlaceEnvConfig(EnvConfig):
             "cameras": tuple(self.cameras),
             "max_episode_steps": self.episode_length,
             "fps": self.fps,
+            "camera_width": self.camera_width,
+            "camera_height": self.camera_height,
         }

@@ -171,17 +171,24 @@ class CameraRenderer:
             raise RuntimeError(f"the scene holds at most {scene.maxgeom} geoms and is full: geoms would be missing")
         return scene
 
-    def rgb(self, data: mujoco.MjData, camera: str) -> np.ndarray:
-        return self.render_rgb(self.capture(data, camera, self._scene))
+    def rgb(self, data: mujoco.MjData, camera: str, size: tuple[int, int] | None = None) -> np.ndarray:
+        return self.render_rgb(self.capture(data, camera, self._scene), size)
 
-    def render_rgb(self, scene: mujoco.MjvScene) -> np.ndarray:
-        """The lit RGB image of a captured view, (H, W, 3) uint8."""
+    def render_rgb(self, scene: mujoco.MjvScene, size: tuple[int, int] | None = None) -> np.ndarray:
+        """The lit RGB image of a captured view, (H, W, 3) uint8; ``size`` (width, height) renders it at a
+        lower resolution than the renderer's (the same field of view, fewer pixels to draw)."""
         if self._gl is None:
             raise RuntimeError("the camera renderer is closed: render images before closing the simulation")
+        rect, image = self._rect, self._rgb
+        if size is not None and tuple(size) != (self.width, self.height):
+            width, height = (int(v) for v in size)
+            if not (0 < width <= self.width and 0 < height <= self.height):
+                raise ValueError(f"image size {width}x{height} is outside 1x1..{self.width}x{self.height}")
+            rect, image = mujoco.MjrRect(0, 0, width, height), np.empty((height, width, 3), dtype=np.uint8)
         self._gl.make_current()
-        mujoco.mjr_render(self._rect, scene, self._context)
-        mujoco.mjr_readPixels(self._rgb, None, self._rect, self._context)
-        return self._rgb[::-1].copy()  # OpenGL's rows run bottom-up
+        mujoco.mjr_render(rect, scene, self._context)
+        mujoco.mjr_readPixels(image, None, rect, self._context)
+        return image[::-1].copy()  # OpenGL's rows run bottom-up
 
     def render_depth_and_segments(self, scene: mujoco.MjvScene) -> tuple[np.ndarray, np.ndarray]:
         """Depth (m along the optical axis, float32) and the scene-geom index + 1 of every pixel (0: none).

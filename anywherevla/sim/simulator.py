@@ -346,8 +346,9 @@ class HermesBotSimulation:
         """Sequence number of the last navigation frame (its ``CameraFrame.seq``)."""
         return self._nav_seq
 
-    def render(self, camera: str) -> np.ndarray:
-        return self.renderer.rgb(self.data, camera)
+    def render(self, camera: str, size: tuple[int, int] | None = None) -> np.ndarray:
+        """RGB image (H, W, 3) of a camera; ``size`` (width, height) at most the full 640x480."""
+        return self.renderer.rgb(self.data, camera, size)
 
     def close(self) -> None:
         if self._renderer is not None:

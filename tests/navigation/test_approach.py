@@ -212,3 +212,54 @@ def test_an_object_too_high_is_refused_with_the_heights_the_arm_reaches():
     assert not result.success and result.candidates_checked == 0
     assert "1.10 m" in result.reason and "0.48-0.96 m" in result.reason
     assert result.reachable_heights_m == pytest.approx((0.48, 0.96))
+
+
+def test_a_pose_whose_motion_fails_is_passed_over_for_the_next_candidate():
+    grid = grid_with_table()
+    obj = np.array([3.8, 3.3, 0.85])
+    plain = approach_pose(obj, grid)
+    planned = []
+
+    def refuse_first_two(object_xyz, pose):
+        planned.append((pose.x, pose.y, pose.yaw))
+        return "no IK solution for the 'pregrasp' waypoint" if len(planned) <= 2 else None
+
+    result = approach_pose(obj, grid, motion_check=refuse_first_two)
+    assert result.success and len(planned) == 3
+    assert (result.pose.x, result.pose.y, result.pose.yaw) == planned[2] != (plain.pose.x, plain.pose.y, plain.pose.yaw)
+    assert planned[0] == (plain.pose.x, plain.pose.y, plain.pose.yaw)  # the best candidate is planned first
+    assert result.failures["motion not solvable"] == 2
+
+
+def test_when_no_pose_gives_a_solvable_motion_the_reason_names_the_waypoint():
+    grid = grid_with_table()
+    calls = []
+
+    def never(object_xyz, pose):
+        calls.append(pose)
+        return "no IK solution for the 'lift' waypoint at [0.3, 0.0, 1.0] (base frame): position error 4.0 cm"
+
+    config = ApproachConfig(max_motion_checks=4)
+    result = approach_pose(np.array([3.8, 3.3, 0.85]), grid, config, motion_check=never)
+    assert not result.success and len(calls) == 4  # bounded: each plan costs IK for every waypoint
+    assert "motion not solvable 4" in result.reason and "'lift' waypoint" in result.reason
+
+
+def test_the_arms_whole_motion_is_checked_not_only_the_grasp_point():
+    """A bottle centred 0.98 m high 10 cm in from the table's edge: the grasp point is in reach, but the
+    pre-grasp 9 cm behind and 2 cm above it is not (checked by IK on the arm's model)."""
+    from anywherevla.policies.pick_place import MotionCheck, PickPlaceError, base_frame, plan_pick_place
+    from anywherevla.robots.hermesbot_description import STOW_POSE_DEG
+
+    grid, check = grid_with_table(), MotionCheck()
+    obj = np.array([3.8, 3.3, 0.98])
+    grasp_only = approach_pose(obj, grid)
+    assert grasp_only.success  # what the approach accepted before it planned the motion
+    with pytest.raises(PickPlaceError, match="'pregrasp' waypoint"):
+        plan_pick_place(base_frame(obj, grasp_only.pose), STOW_POSE_DEG, kinematics=check.kinematics)
+    result = approach_pose(obj, grid, motion_check=check)
+    assert not result.success and "'pregrasp' waypoint" in result.reason
+    reachable = np.array([3.8, 3.3, 0.85])  # the same spot, a lower object: the whole motion solves
+    result = approach_pose(reachable, grid, motion_check=check)
+    assert result.success and check(reachable, result.pose) is None
+    plan_pick_place(base_frame(reachable, result.pose), STOW_POSE_DEG, kinematics=check.kinematics)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from anywherevla.policies.pick_place import base_frame
+from anywherevla.policies.runner import run_policy
 from anywherevla.policies.scripted import ScriptedGraspPolicy
-from anywherevla.policies.smolvla import run_policy
 from anywherevla.sim import HermesBotSim, HermesBotSimConfig
 from anywherevla.sim.detector import SimulatedDetector
 from anywherevla.sim.pickplace import map_target_from_here, object_in_box

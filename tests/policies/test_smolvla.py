@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from anywherevla.policies.smolvla import (
+from anywherevla.policies.runner import (
     CAMERA_SHAPE,
     SO101_JOINT_KEYS,
     VLA_CAMERAS,

@@ -14,19 +14,16 @@ from lerobot.datasets import LeRobotDatasetMetadata
 from lerobot.optim.factory import make_optimizer_and_scheduler
 from lerobot.policies import make_policy, make_pre_post_processors
 
-from anywherevla.policies.smolvla import (
-    CAMERA_SHAPE,
+from anywherevla.policies.runner import CAMERA_SHAPE, SO101_JOINT_KEYS, VLA_CAMERAS, LeRobotPolicyRunner
+from anywherevla.policies.tiny_vlm import tiny_smolvla_cli_args, tiny_smolvla_config
+from anywherevla.policies.training import (
     DEFAULT_RECIPE,
-    SO101_JOINT_KEYS,
-    VLA_CAMERAS,
-    LeRobotPolicyRunner,
     UsageError,
     compose_train_args,
     load_recipe,
     make_train_config,
     train_main,
 )
-from anywherevla.policies.tiny_vlm import tiny_smolvla_cli_args, tiny_smolvla_config
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -164,3 +161,28 @@ def test_finetuning_a_pretrained_checkpoint_applies_recipe_and_camera_names(tiny
     action = runner.step(observation, "Pick up the bottle and place it in the blue box")
     assert list(action) == list(SO101_JOINT_KEYS)
     assert all(np.isfinite(v) for v in action.values())
+
+
+ACT_RECIPE = DEFAULT_RECIPE.parents[3] / "configs" / "act_hermesbot.yaml"
+
+
+def test_the_act_recipe_builds_act_from_scratch_with_its_own_settings(tmp_path):
+    cfg = make_train_config(_data_args(tmp_path, tmp_path / "act"), recipe_path=ACT_RECIPE)
+    recipe = load_recipe(ACT_RECIPE)
+    assert cfg.policy.type == "act"
+    assert cfg.policy.pretrained_backbone_weights is None  # nothing to download
+    assert (
+        cfg.policy.dim_model == recipe["policy"]["dim_model"]
+        and cfg.policy.chunk_size == recipe["policy"]["chunk_size"]
+    )
+    assert cfg.optimizer.lr == pytest.approx(recipe["policy"]["optimizer_lr"])
+    assert cfg.policy.optimizer_lr_backbone == pytest.approx(recipe["policy"]["optimizer_lr"])  # no frozen features
+    assert cfg.scheduler is None and cfg.batch_size == recipe["batch_size"] and not cfg.wandb.enable
+
+
+def test_act_under_smolvlas_recipe_is_refused_with_the_recipe_to_use(tmp_path, capsys):
+    code = train_main(["--policy.type=act", *_data_args(tmp_path, tmp_path / "act")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "act's config has no policy.optimizer_grad_clip_norm" in err
+    assert "--recipe=configs/act_hermesbot.yaml" in err

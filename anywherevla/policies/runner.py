@@ -1,45 +1,28 @@
-"""SmolVLA on HermesBot: the paper's fine-tuning recipe over `lerobot-train`, and a 15 Hz policy runner.
+"""A LeRobot policy checkpoint driving HermesBot at 15 Hz.
 
-Training. LeRobot builds the optimizer and the learning-rate schedule from the *policy's* preset fields
-whenever ``use_policy_training_preset`` is on (its default): `TrainPipelineConfig.validate()` replaces
-``cfg.optimizer`` / ``cfg.scheduler`` with ``policy.get_optimizer_preset()`` /
-``policy.get_scheduler_preset()``, so ``--optimizer.lr`` and friends are dropped without a word. The
-recipe (``recipes/smolvla_hermesbot.yaml`` beside this module) therefore sets ``policy.optimizer_*`` /
-``policy.scheduler_*``, which also override what a pretrained checkpoint's config.json carries.
-`compose_train_args` merges the recipe under the user's command line, `make_train_config` parses and
-validates the result exactly as `lerobot-train` does, and `train_main` runs LeRobot's own training loop on
-it (train.py is a thin shell).
-
-Inference. `LeRobotPolicyRunner` loads any LeRobot policy checkpoint with its saved pre/post
-processors and turns one robot observation (``<motor>.pos`` floats and HxWx3 camera images) plus the
-task prompt into one robot action, through LeRobot's `build_dataset_frame` / `predict_action` /
-`make_robot_action`. Chunking policies (SmolVLA) run the network once per chunk and replay the queued
-actions in between. `run_policy` drives a robot with it at a fixed rate on the robot's clock.
+`LeRobotPolicyRunner` loads any LeRobot policy checkpoint with its saved pre/post processors and turns one
+robot observation (``<motor>.pos`` floats and HxWx3 camera images) plus the task prompt into one robot
+action, through LeRobot's `build_dataset_frame` / `predict_action` / `make_robot_action`. Chunking policies
+(SmolVLA, ACT) run the network once per chunk and replay the queued actions in between. `run_policy` drives a
+robot with it at a fixed rate on the robot's clock.
 """
 
 from __future__ import annotations
 
-import json
 import logging
 import math
-import os
-import sys
 import time
-from collections.abc import Callable, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, get_origin, get_type_hints
+from typing import Any
 
 import numpy as np
-import yaml
 
+from anywherevla.policies.normalization import check_normalization
 from anywherevla.robots.hermesbot_description import MOTORS
 
 logger = logging.getLogger(__name__)
-
-# The recipe's home in a source checkout (train.py's default).
-DEFAULT_RECIPE = Path(__file__).resolve().parent / "recipes" / "smolvla_hermesbot.yaml"
 
 # The paper's control rate for the arm (its data set is 15 fps).
 CONTROL_FPS = 15
@@ -50,240 +33,6 @@ VLA_CAMERAS = ("wrist", "base", "third_person")
 CAMERA_SHAPE = (480, 640, 3)
 # run_policy leaves out waits shorter than this (seconds): a simulator's clock moves in whole physics steps.
 MIN_SLEEP_S = 1e-3
-
-# What `--optimizer.*` / `--scheduler.*` mean in the policy's preset fields (SmolVLA, Pi0 and most others).
-PRESET_FIELDS = {
-    "optimizer.lr": "policy.optimizer_lr",
-    "optimizer.weight_decay": "policy.optimizer_weight_decay",
-    "optimizer.grad_clip_norm": "policy.optimizer_grad_clip_norm",
-    "optimizer.betas": "policy.optimizer_betas",
-    "optimizer.eps": "policy.optimizer_eps",
-    "scheduler.num_warmup_steps": "policy.scheduler_warmup_steps",
-    "scheduler.num_decay_steps": "policy.scheduler_decay_steps",
-    "scheduler.peak_lr": "policy.optimizer_lr",
-    "scheduler.decay_lr": "policy.scheduler_decay_lr",
-}
-
-
-class UsageError(ValueError):
-    """A training command line that cannot mean what it says."""
-
-
-# ----- training: the recipe as command-line defaults ------------------------------------------------------
-
-
-def load_recipe(path: str | Path) -> dict[str, Any]:
-    """Read a recipe YAML file (nested LeRobot training options)."""
-    path = Path(path)
-    if not path.is_file():
-        raise UsageError(f"recipe file {path} not found")
-    with path.open() as f:
-        recipe = yaml.safe_load(f) or {}
-    if not isinstance(recipe, dict):
-        raise UsageError(f"recipe {path} must be a mapping of training options, got {type(recipe).__name__}")
-    return recipe
-
-
-def _dict_valued_options() -> set[str]:
-    """Top-level training options whose value is a dict (``rename_map``): passed as JSON, not nested."""
-    from lerobot.configs.train import TrainPipelineConfig
-
-    hints = get_type_hints(TrainPipelineConfig)
-    return {name for name, hint in hints.items() if get_origin(hint) is dict}
-
-
-def _format_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, list | tuple):
-        return "[" + ",".join(_format_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return json.dumps(value)
-    return str(value)
-
-
-def recipe_to_args(recipe: dict[str, Any]) -> dict[str, str]:
-    """Flatten a nested recipe into ``{"policy.optimizer_lr": "0.0001", ...}`` (dotted key -> CLI value)."""
-    dict_valued = _dict_valued_options()
-    flat: dict[str, str] = {}
-
-    def walk(node: dict[str, Any], prefix: str) -> None:
-        for key, value in node.items():
-            dotted = f"{prefix}{key}"
-            if value is None:
-                continue
-            if isinstance(value, dict) and dotted not in dict_valued:
-                walk(value, f"{dotted}.")
-            else:
-                flat[dotted] = _format_value(value)
-
-    walk(recipe, "")
-    return flat
-
-
-def parse_cli(argv: Sequence[str]) -> list[tuple[str, str | None]]:
-    """Split ``--key=value`` / ``--key value`` arguments into (key, value) pairs, in order."""
-    pairs: list[tuple[str, str | None]] = []
-    index = 0
-    while index < len(argv):
-        arg = argv[index]
-        if not arg.startswith("--"):
-            raise UsageError(f"unexpected argument {arg!r}; options look like --key=value")
-        key, sep, value = arg[2:].partition("=")
-        if not sep and index + 1 < len(argv) and not argv[index + 1].startswith("--"):
-            value, sep = argv[index + 1], "="
-            index += 1
-        pairs.append((key, value if sep else None))
-        index += 1
-    return pairs
-
-
-def _is_true(value: str | None) -> bool:
-    return value is None or value.strip().lower() in ("1", "true", "yes")
-
-
-def compose_train_args(argv: Sequence[str], recipe: dict[str, Any] | None) -> list[str]:
-    """The full `lerobot-train` command line: the recipe's values under the user's arguments.
-
-    - An option on the command line replaces the recipe's value for it.
-    - ``--policy.path`` or ``--policy.type`` on the command line replaces the recipe's ``policy.path``;
-      with ``--policy.type`` (a policy built from scratch) the recipe's ``rename_map`` is dropped too,
-      since a fresh policy takes the data set's feature names.
-    - ``--resume=true`` takes no recipe at all: the checkpoint's train_config.json is the run's config.
-    - ``policy.scheduler_decay_steps`` defaults to ``steps``, so the cosine decay ends with training
-      (LeRobot would otherwise shrink the warm-up when steps < decay steps, or hold the final rate).
-    - ``--optimizer.*`` / ``--scheduler.*`` are refused while the policy presets are on, because LeRobot
-      would ignore them; the error names the policy field to use instead.
-    """
-    user = parse_cli(argv)
-    user_keys = {key for key, _ in user}
-    user_values = dict(user)
-    resume = "resume" in user_values and _is_true(user_values["resume"])
-    recipe_args = {} if (recipe is None or resume) else recipe_to_args(recipe)
-    merged = {**recipe_args, **{k: v for k, v in user if v is not None}}
-
-    presets_on = _is_true(merged.get("use_policy_training_preset", "true"))
-    ignored = sorted(k for k in user_keys if k.split(".")[0] in ("optimizer", "scheduler"))
-    if presets_on and ignored:
-        hints = ", ".join(f"--{k} -> --{PRESET_FIELDS[k]}" for k in ignored if k in PRESET_FIELDS)
-        raise UsageError(
-            f"{', '.join('--' + k for k in ignored)}: LeRobot ignores these while the policy presets are on "
-            f"(use_policy_training_preset=true) and takes the policy's own fields instead"
-            + (f": {hints}" if hints else "")
-            + ". Or turn the presets off with --use_policy_training_preset=false and give the full "
-            "--optimizer.type=... and --scheduler.type=... yourself."
-        )
-
-    args: list[str] = []
-    for key, value in recipe_args.items():
-        if key in user_keys:
-            continue
-        if key == "policy.path" and "policy.type" in user_keys:
-            continue
-        if key == "rename_map" and "policy.type" in user_keys:
-            continue
-        args.append(f"--{key}={value}")
-    decay_given = "policy.scheduler_decay_steps" in recipe_args or "policy.scheduler_decay_steps" in user_keys
-    if not resume and not decay_given:
-        steps = merged.get("steps")
-        if steps is None:
-            from lerobot.configs.train import TrainPipelineConfig
-
-            steps = TrainPipelineConfig.steps
-        args.append(f"--policy.scheduler_decay_steps={steps}")
-    args.extend(f"--{key}={value}" if value is not None else f"--{key}" for key, value in user)
-    return args
-
-
-@contextmanager
-def _command_line(args: Sequence[str]):
-    """LeRobot's config parser (and `validate()`, for ``--policy.path`` overrides) read `sys.argv`."""
-    saved = sys.argv
-    sys.argv = [saved[0] if saved else "train.py", *args]
-    try:
-        yield
-    finally:
-        sys.argv = saved
-
-
-def _parse_train_config(args: Sequence[str]):
-    from lerobot.configs import parser
-    from lerobot.configs.train import TrainPipelineConfig
-
-    def parsed(cfg):
-        return cfg
-
-    # parser.wrap reads the config class from the real annotation (this module's are postponed strings).
-    parsed.__annotations__ = {"cfg": TrainPipelineConfig, "return": TrainPipelineConfig}
-    parsed = parser.wrap()(parsed)
-    with _command_line(args):
-        cfg = parsed()
-        cfg.validate()
-    return cfg
-
-
-def make_train_config(argv: Sequence[str], recipe_path: str | Path | None = DEFAULT_RECIPE):
-    """The validated `TrainPipelineConfig` that ``train.py ARGV`` trains with (optimizer and scheduler set).
-
-    `recipe_path=None` uses no recipe (plain `lerobot-train` semantics, plus the decay-steps default).
-    """
-    import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
-
-    recipe = load_recipe(recipe_path) if recipe_path is not None else None
-    return _parse_train_config(compose_train_args(argv, recipe))
-
-
-def describe_recipe(cfg) -> str:
-    """One line with the optimizer and schedule a training config really uses."""
-    opt, sched = cfg.optimizer, cfg.scheduler
-    text = (
-        f"{opt.type} lr {getattr(opt, 'lr', '?')}, weight decay {getattr(opt, 'weight_decay', '?')}, "
-        f"grad clip {opt.grad_clip_norm}; batch {cfg.batch_size} per process, {cfg.steps} steps"
-    )
-    if sched is not None:
-        text += f"; scheduler {sched.type}, warm-up {sched.num_warmup_steps} steps"
-        if hasattr(sched, "num_decay_steps"):
-            text += f", decay over {sched.num_decay_steps} steps to {sched.decay_lr}"
-            if cfg.steps < sched.num_decay_steps:
-                text += " (LeRobot scales warm-up and decay down to the training steps)"
-    return text
-
-
-def train_main(argv: Sequence[str] | None = None, recipe_path: str | Path | None = DEFAULT_RECIPE) -> int:
-    """``train.py``: LeRobot's training loop on the recipe plus the command line. Returns an exit code.
-
-    ``--recipe=FILE`` picks another recipe, ``--recipe=none`` trains with none.
-    """
-    argv = list(sys.argv[1:] if argv is None else argv)
-    recipe_args = [a for a in argv if a.startswith("--recipe=")]
-    if recipe_args:
-        value = recipe_args[-1].removeprefix("--recipe=")
-        recipe_path = None if value.lower() == "none" else value
-        argv = [a for a in argv if not a.startswith("--recipe=")]
-    if "-h" in argv or "--help" in argv:
-        print(train_main.__doc__.strip() if train_main.__doc__ else "", file=sys.stderr)
-
-    from lerobot.scripts.lerobot_train import train
-    from lerobot.utils.import_utils import register_third_party_plugins
-
-    import anywherevla.lerobot_types  # noqa: F401  (registers the project's LeRobot types)
-
-    register_third_party_plugins()
-    try:
-        recipe = load_recipe(recipe_path) if recipe_path is not None else None
-        args = compose_train_args(argv, recipe)
-    except UsageError as e:
-        print(f"train.py: {e}", file=sys.stderr)
-        return 2
-    cfg = _parse_train_config(args)
-    if os.environ.get("RANK", "0") == "0":
-        logger.info("Training recipe: %s", describe_recipe(cfg))
-    with _command_line(args):
-        train(cfg)
-    return 0
-
-
-# ----- inference: a checkpoint driving a robot --------------------------------------------------------------
 
 
 def resolve_checkpoint(path: str | Path) -> Path | str:
@@ -372,6 +121,7 @@ class LeRobotPolicyRunner:
         self.preprocessor, self.postprocessor = make_pre_post_processors(
             cfg, pretrained_path=str(self.path), preprocessor_overrides=overrides
         )
+        check_normalization(self.preprocessor, self.postprocessor, source=f"the checkpoint {self.path}")
         renames = [s for s in self.preprocessor.steps if isinstance(s, RenameObservationsProcessorStep)]
         self.rename_map = dict(renames[0].rename_map) if renames else {}
 
@@ -385,6 +135,14 @@ class LeRobotPolicyRunner:
         self.camera_keys = [k for k, v in observation_features.items() if isinstance(v, tuple)]
         self.action_keys = list(action_features)
         self._check_features()
+        # Each camera's image size (height, width) in the policy's training data: a robot camera that gives
+        # another size (640x480 on the robot, a policy trained at 128x96) is resized to it.
+        self.image_sizes: dict[str, tuple[int, int]] = {}
+        for camera in self.camera_keys:
+            key = f"observation.images.{camera}"
+            feature = cfg.input_features.get(self.rename_map.get(key, key))
+            if feature is not None and len(feature.shape) == 3:
+                self.image_sizes[camera] = (int(feature.shape[1]), int(feature.shape[2]))
         self.last_step_s = math.nan
 
     def _check_features(self) -> None:
@@ -436,6 +194,7 @@ class LeRobotPolicyRunner:
                 got = getattr(image, "shape", type(image).__name__)
                 raise ValueError(f"camera {cam!r} must be an HxWx3 numpy image, got {got}")
         start = time.perf_counter()
+        observation = self._resized(observation)
         frame = build_dataset_frame(self.dataset_features, observation, prefix="observation")
         action = predict_action(
             frame,
@@ -450,6 +209,18 @@ class LeRobotPolicyRunner:
         robot_action = make_robot_action(action, self.dataset_features)
         self.last_step_s = time.perf_counter() - start
         return robot_action
+
+    def _resized(self, observation: dict[str, Any]) -> dict[str, Any]:
+        """The observation with each camera image at the size the policy was trained on (area averaging)."""
+        resized = None
+        for camera, (height, width) in self.image_sizes.items():
+            image = observation[camera]
+            if image.shape[:2] != (height, width):
+                import cv2
+
+                resized = resized if resized is not None else dict(observation)
+                resized[camera] = cv2.resize(image, (width, height), interpolation=cv2.INTER_AREA)
+        return observation if resized is None else resized
 
     @classmethod
     def for_robot(cls, path: str | Path, robot, device: str | None = None, **kwargs) -> LeRobotPolicyRunner:

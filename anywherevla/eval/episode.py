@@ -79,11 +79,9 @@ def open_session(
     config = with_overrides(config if config is not None else AnywhereVLAConfig(), radius_m, policy, pose_source)
     radius_m = config.mission.explorer.frontier.exploration_radius_m
     check_policy(config.policy.path)
-    cameras = [] if config.policy.path == SCRIPTED else ["wrist", "base", "third_person"]
+    cameras = {} if config.policy.path == SCRIPTED else policy_cameras(config.policy.path)
     placement = {} if reachable_target is None else {"placement": "reachable", "target_class": reachable_target}
-    robot = HermesBotSim(
-        HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, camera_names=cameras, **placement)
-    )
+    robot = HermesBotSim(HermesBotSimConfig(world=world, seed=seed, spawn_radius_m=radius_m, **cameras, **placement))
     robot.connect()
     sim = robot.simulation
     start = start_pose_in_world(sim)
@@ -99,6 +97,23 @@ def open_session(
 
     session.mission = build_mission(robot, SimulatedDetector(sim), config, rooms, on_tick=on_tick)
     return session
+
+
+def policy_cameras(checkpoint: str) -> dict:
+    """The simulated cameras a checkpoint takes, at the size it was trained on (``HermesBotSimConfig`` fields):
+    the robot renders only those, as a user sets the cameras' resolution to the policy's. A checkpoint whose
+    camera names are not the robot's (renamed for a base model) gets all three at the full resolution."""
+    import json
+
+    from anywherevla.policies.runner import VLA_CAMERAS, resolve_checkpoint
+
+    features = json.loads((resolve_checkpoint(checkpoint) / "config.json").read_text()).get("input_features", {})
+    images = {k.removeprefix("observation.images."): v["shape"] for k, v in features.items() if v["type"] == "VISUAL"}
+    sizes = {tuple(shape[1:]) for shape in images.values()}
+    if not images or not set(images) <= set(VLA_CAMERAS) or len(sizes) != 1:
+        return {"camera_names": list(VLA_CAMERAS)}
+    height, width = sizes.pop()
+    return {"camera_names": sorted(images), "camera_width": int(width), "camera_height": int(height)}
 
 
 def run_instruction(session: SimSession, graph: TaskGraph, out_dir: Path | None = None) -> dict:

@@ -188,20 +188,25 @@ def _policy_type(options: dict[str, str | None]) -> str | None:
     return None
 
 
-def _policy_has_field(options: dict[str, str | None], name: str) -> bool:
-    """Whether the policy config the command line builds has field ``name`` (True when unknown: a hub id)."""
+def policy_fields(policy_type: str) -> set[str] | None:
+    """The field names of a LeRobot policy type's config (None: no such type)."""
     from dataclasses import fields
 
     import lerobot.policies  # noqa: F401  (registers LeRobot's policy types)
     from lerobot.configs.policies import PreTrainedConfig
 
-    policy_type = _policy_type(options)
-    if policy_type is None:
-        return True
     try:
-        return name in {f.name for f in fields(PreTrainedConfig.get_choice_class(policy_type))}
+        return {f.name for f in fields(PreTrainedConfig.get_choice_class(policy_type))}
     except KeyError:
-        return True  # an unknown type: LeRobot's parser names it
+        return None
+
+
+def _policy_has_field(options: dict[str, str | None], name: str) -> bool:
+    """Whether the policy config the command line builds has field ``name`` (True when unknown: a hub id, or a
+    type LeRobot's parser will name as unknown)."""
+    policy_type = _policy_type(options)
+    own = policy_fields(policy_type) if policy_type is not None else None
+    return own is None or name in own
 
 
 @contextmanager
@@ -312,22 +317,17 @@ def check_recipe_fits_policy(args: Sequence[str], recipe_path: str | Path | None
     whose ``policy.scheduler_*`` fields ACT lacks. Only checked when the policy is built from a type (with
     ``--policy.path`` the type comes from the checkpoint, which LeRobot checks itself).
     """
-    from dataclasses import fields
-
-    import lerobot.policies  # noqa: F401  (registers LeRobot's policy types)
-    from lerobot.configs.policies import PreTrainedConfig
-
     pairs = parse_cli(args)
     values = dict(pairs)
     policy_type = values.get("policy.type")
     if policy_type is None or "policy.path" in values:
         return
-    try:
-        config_class = PreTrainedConfig.get_choice_class(policy_type)
-    except KeyError as e:
+    own = policy_fields(policy_type)
+    if own is None:
+        from lerobot.configs.policies import PreTrainedConfig
+
         known = ", ".join(sorted(PreTrainedConfig.get_known_choices()))
-        raise UsageError(f"--policy.type={policy_type}: no such LeRobot policy; known: {known}") from e
-    own = {f.name for f in fields(config_class)}
+        raise UsageError(f"--policy.type={policy_type}: no such LeRobot policy; known: {known}")
     foreign = sorted({k for k, _ in pairs if k.startswith("policy.") and k.split(".")[1] not in own | {"type"}})
     if foreign:
         recipe = f" (the recipe {recipe_path} sets some of them)" if recipe_path is not None else ""

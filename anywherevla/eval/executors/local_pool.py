@@ -86,8 +86,9 @@ def _worker(spec_fields: dict, conn, log_path: str, maps_dir: str | None, config
 @contextmanager
 def _thread_limits(threads: int):
     """Thread-pool sizes for the children (read by the libraries when a spawned interpreter imports them),
-    so K workers do not each start a pool per core. A value the user set is kept."""
-    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+    so K workers do not each start a pool per core (LP_NUM_THREADS: Mesa's software renderer, which otherwise
+    starts a rasteriser thread per core in every process). A value the user set is kept."""
+    names = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS", "LP_NUM_THREADS")
     set_here = [n for n in names if n not in os.environ]
     for n in set_here:
         os.environ[n] = str(threads)

@@ -47,7 +47,8 @@ class PolicyConfig:
     path: str = "scripted"
     # Torch device of a checkpoint policy ("cuda", "cpu"); null: the checkpoint's own, else the CPU
     device: str | None = None
-    # Actions replayed from each predicted chunk before the network runs again; null: the checkpoint's
+    # Actions replayed from each predicted chunk before the network runs again; null: the measured best for
+    # the policy's type where there is one (ACT: its whole 30-step chunk), else the checkpoint's own value
     n_action_steps: int | None = None
     scripted: ScriptedGraspConfig = field(default_factory=ScriptedGraspConfig)
 

@@ -9,7 +9,8 @@ reacts fastest. For each value this runs stock ``lerobot-eval`` on the ``hermesb
 seeds for every value, the cameras at the checkpoint's training size) and writes, into ``--out``:
 ``horizon.json`` (success per value, with each episode's outcome, the wall time, the command) and
 ``horizon.png`` (success with 95 % Wilson intervals against the horizon). The lerobot-eval folders, with
-their videos, stay in ``--out/n<value>/``.
+their videos, stay in ``--out/n<value>/``. A second run into the same folder with other values (and other
+episode counts) adds its rows; episode i has seed SEED+i in every run, so the first episodes are shared.
 """
 
 from __future__ import annotations
@@ -138,8 +139,15 @@ def main() -> int:
         return row
 
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        rows = sorted(pool.map(job, args.n_action_steps), key=lambda r: r["n_action_steps"])
-    record = {"checkpoint": str(checkpoint), "episodes": args.episodes, "seed": args.seed, "rows": rows}
+        rows = list(pool.map(job, args.n_action_steps))
+    # Runs of other values into the same folder (another command, other episode counts) are kept.
+    previous = args.out / "horizon.json"
+    if previous.is_file():
+        old = json.loads(previous.read_text())
+        if old.get("checkpoint") == str(checkpoint) and old.get("seed") == args.seed:
+            rows += [r for r in old["rows"] if r["n_action_steps"] not in args.n_action_steps]
+    rows.sort(key=lambda r: r["n_action_steps"])
+    record = {"checkpoint": str(checkpoint), "seed": args.seed, "rows": rows}
     (args.out / "horizon.json").write_text(json.dumps(record, indent=2) + "\n")
     plot(rows, args.out / "horizon.png", f"{checkpoint.parent.parent.name}: execution horizon")
     best = max(rows, key=lambda r: (r["pc_success"], -r["n_action_steps"]))

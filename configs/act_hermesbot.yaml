@@ -13,8 +13,8 @@
 # (three 480x640 cameras cost ~20 s a step on a CPU; three 96x128 ones ~1 s at batch 8).
 
 batch_size: 8
-# ~0.8 s a step on two CPU cores with two 96x128 cameras: ~80 minutes.
-steps: 6000
+# ~1 s a step on two CPU cores with two 96x128 cameras: ~80 minutes.
+steps: 4000
 save_freq: 1000
 log_freq: 100
 # Data-loading workers: decoding 96x128 video is cheap, and the two cores are for the network.
@@ -35,8 +35,9 @@ policy:
   dim_feedforward: 1024
   # Actions predicted per network call: 2 s at the data set's 15 fps (ACT's own 100 is 2 s at 50 Hz).
   chunk_size: 30
-  # Actions replayed from each chunk before the network runs again (the execution horizon).
-  n_action_steps: 10
+  # Actions replayed from each chunk before the network runs again (the execution horizon): the whole
+  # chunk scored best in lerobot-eval (benchmarks/execution_horizon.py), and is the runner's default for ACT.
+  n_action_steps: 30
 
 wandb:
   enable: false

@@ -31,6 +31,9 @@ SO101_JOINT_KEYS = tuple(f"{motor}.pos" for motor in MOTORS)
 # The VLA cameras of HermesBot (640x480 RGB).
 VLA_CAMERAS = ("wrist", "base", "third_person")
 CAMERA_SHAPE = (480, 640, 3)
+# The execution horizon per policy type, where it was measured (lerobot-eval on hermesbot_pickplace, the ACT of
+# configs/act_hermesbot.yaml, chunk 30: see benchmarks/execution_horizon.py and the README); capped at the chunk.
+DEFAULT_N_ACTION_STEPS = {"act": 30}
 # run_policy leaves out waits shorter than this (seconds): a simulator's clock moves in whole physics steps.
 MIN_SLEEP_S = 1e-3
 
@@ -76,7 +79,8 @@ class LeRobotPolicyRunner:
     rename_map: robot-side to policy-side feature names (``observation.images.base`` ->
         ``observation.images.camera3``); default the one saved with the checkpoint's preprocessor.
     n_action_steps: actions replayed from each predicted chunk before the network runs again (at most
-        the policy's chunk size); default the checkpoint's value.
+        the policy's chunk size); default :data:`DEFAULT_N_ACTION_STEPS` for the policy's type (the measured
+        best), else the checkpoint's value.
     use_amp: autocast on CUDA.
     """
 
@@ -102,6 +106,8 @@ class LeRobotPolicyRunner:
         cfg = PreTrainedConfig.from_pretrained(self.path)
         cfg.pretrained_path = self.path
         cfg.device = _pick_device(device, cfg.device)
+        if n_action_steps is None and cfg.type in DEFAULT_N_ACTION_STEPS:
+            n_action_steps = min(DEFAULT_N_ACTION_STEPS[cfg.type], getattr(cfg, "chunk_size", math.inf))
         if n_action_steps is not None:
             chunk = getattr(cfg, "chunk_size", None)
             if n_action_steps < 1 or (chunk is not None and n_action_steps > chunk):
@@ -224,15 +230,38 @@ class LeRobotPolicyRunner:
 
     @classmethod
     def for_robot(cls, path: str | Path, robot, device: str | None = None, **kwargs) -> LeRobotPolicyRunner:
-        """A runner whose features are the robot's own (``robot.observation_features`` / ``action_features``)."""
+        """A runner whose features are the robot's own (``robot.observation_features`` / ``action_features``).
+
+        A policy trained on the arm-only data set (the paper's: six joints of state and action) on a robot that
+        also reports and takes its base's velocities gets the arm's joints only: the base stands still while
+        the arm works, and its keys are left out of the state and the actions."""
+        observation, action = dict(robot.observation_features), dict(robot.action_features)
+        state_size, action_size = _policy_sizes(path)
+        arm = set(SO101_JOINT_KEYS)
+        if state_size == len(arm) and arm <= set(observation):
+            observation = {k: v for k, v in observation.items() if k in arm or isinstance(v, tuple)}
+        if action_size == len(arm) and arm <= set(action):
+            action = {k: v for k, v in action.items() if k in arm}
         return cls(
             path,
             device,
-            observation_features=dict(robot.observation_features),
-            action_features=dict(robot.action_features),
+            observation_features=observation,
+            action_features=action,
             robot_type=getattr(robot, "name", ""),
             **kwargs,
         )
+
+
+def _policy_sizes(path: str | Path) -> tuple[int | None, int | None]:
+    """The sizes of a checkpoint's state input and action output (None where it has none)."""
+    import lerobot.policies  # noqa: F401  (registers LeRobot's policy types)
+    from lerobot.configs.policies import PreTrainedConfig
+    from lerobot.configs.types import FeatureType
+
+    cfg = PreTrainedConfig.from_pretrained(resolve_checkpoint(path))
+    state = next((ft for ft in cfg.input_features.values() if ft.type is FeatureType.STATE), None)
+    action = cfg.output_features.get("action")
+    return (state.shape[0] if state else None), (action.shape[0] if action else None)
 
 
 class _WallClock:

@@ -227,21 +227,23 @@ def test_lerobot_eval_scores_the_checkpoint_at_the_cameras_training_size(pipelin
     assert overall["n_episodes"] == 1 and 0.0 <= overall["pc_success"] <= 100.0
 
 
-def test_runner_drives_a_full_resolution_robot_with_the_low_resolution_checkpoint(pipeline):
-    from anywherevla.policies.runner import LeRobotPolicyRunner
+def test_runner_drives_a_full_resolution_mobile_robot_with_the_arm_only_low_resolution_checkpoint(pipeline):
+    from anywherevla.policies.runner import SO101_JOINT_KEYS, LeRobotPolicyRunner
     from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
     from anywherevla.sim.hermesbot_sim import HermesBotSim
 
-    robot = HermesBotSim(HermesBotSimConfig(scene="pickplace", use_base=False, seed=3))  # 640x480 cameras
+    # 640x480 cameras, and the base's x.vel / theta.vel in state and actions, as in the mission
+    robot = HermesBotSim(HermesBotSimConfig(scene="pickplace", use_base=True, seed=3))
     robot.connect()
     try:
         runner = LeRobotPolicyRunner.for_robot(pipeline["checkpoint"], robot, "cpu")
         assert runner.image_sizes["third_person"] == (HEIGHT, WIDTH)
+        assert runner.config.n_action_steps == 5  # ACT's default horizon, the whole chunk, capped at its size
         runner.reset()
         observation = robot.get_observation()
         assert observation["third_person"].shape == (480, 640, 3)
         action = runner.step(observation, TASK)
-        assert set(action) == set(robot.action_features)
+        assert set(action) == set(SO101_JOINT_KEYS)  # the arm only: the base stands still
         assert all(np.isfinite(v) for v in action.values())
     finally:
         robot.disconnect()

@@ -12,7 +12,10 @@ command line (or a `--config_path` file) does not set them, the paper's defaults
   `--dataset.episode_time_s=600` (the expert ends each episode) and `--dataset.reset_time_s=1`;
 - the three cameras (wrist, base, third_person) are the robots' own defaults.
 
-With the simulator expert, each episode ends when the expert's motion is done:
+In simulation, each episode ends with one line giving its real-time factor instead of LeRobot's per-frame
+warning that the loop runs under 15 Hz (each frame is one simulated period; nothing is lost), and
+`--robot.camera_width` / `--robot.camera_height` render the cameras at a lower resolution (128x96 to train on a
+CPU). With the simulator expert, each episode ends when the expert's motion is done:
 
     python record.py --robot.type=hermesbot_sim --teleop.type=hermesbot_expert \
         --dataset.repo_id=local/hermesbot_pick --dataset.root=data/hermesbot_pick \

@@ -26,23 +26,17 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 
-def checkpoint_cameras(checkpoint: Path) -> tuple[list[str], int, int]:
-    """Camera names and (width, height) the checkpoint was trained on."""
-    features = json.loads((checkpoint / "config.json").read_text())["input_features"]
-    images = {k.removeprefix("observation.images."): v["shape"] for k, v in features.items() if v["type"] == "VISUAL"}
-    (channels, height, width), *_ = images.values()
-    return sorted(images), width, height
-
-
 def eval_command(checkpoint: Path, n: int, episodes: int, seed: int, out: Path, episode_length: int) -> list[str]:
-    cameras, width, height = checkpoint_cameras(checkpoint)
+    from anywherevla.eval.episode import policy_cameras  # the cameras it takes, at its training size
+
+    cameras = policy_cameras(str(checkpoint))
     return [
         str(Path(sys.executable).with_name("lerobot-eval")),
         "--env.type=hermesbot_pickplace",
         "--env.discover_packages_path=anywherevla",
-        f"--env.cameras=[{','.join(cameras)}]",
-        f"--env.camera_width={width}",
-        f"--env.camera_height={height}",
+        f"--env.cameras=[{','.join(cameras['camera_names'])}]",
+        f"--env.camera_width={cameras.get('camera_width', 640)}",
+        f"--env.camera_height={cameras.get('camera_height', 480)}",
         f"--env.episode_length={episode_length}",
         f"--policy.path={checkpoint}",
         "--policy.device=cpu",

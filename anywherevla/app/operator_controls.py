@@ -15,7 +15,7 @@ import time
 import tty
 from collections.abc import Callable
 
-from anywherevla.robots.interface import SensorNotReady
+from anywherevla.robots.interface import SensorNotReady, observe
 
 logger = logging.getLogger(__name__)
 
@@ -183,8 +183,8 @@ class OperatorRobot:
         self._wait_for_base_link()
         self._robot.send_base_velocity(v_mps, w_radps)
 
-    def get_observation(self):
-        return self._ride_out("arm", self._robot.get_observation)
+    def get_observation(self, cameras=None):
+        return self._ride_out("arm", lambda: observe(self._robot, cameras))
 
     def read_scan(self):
         return self._ride_out("LiDAR", self._fresh_scan)

@@ -18,6 +18,7 @@ from anywherevla.navigation.mapping.mapper import Mapper
 from anywherevla.navigation.mapping.semantic_map import SemanticObject
 from anywherevla.policies.pick_place import MotionCheck, PickPlaceError, base_frame
 from anywherevla.robots.hermesbot_description import MOTORS, STOW_POSE_DEG
+from anywherevla.robots.interface import observe
 from anywherevla.task import TaskGraph
 
 if TYPE_CHECKING:
@@ -134,7 +135,7 @@ class ManipulatePhase:
         the verdict's words (``details["verdict"]``)."""
         c = self.config
         check = self.place_check
-        gripper = float(self.robot.get_observation()["gripper.pos"])
+        gripper = float(observe(self.robot, ())["gripper.pos"])
         holding = check.holding(gripper)
         grasped = getattr(policy, "grasp_detected", None)
         look = check.look_in_box(query)

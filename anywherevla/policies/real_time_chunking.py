@@ -82,6 +82,10 @@ class RealTimeChunkingRunner:
         self.last_step_s = 0.0
         self.held_steps = 0  # periods without a queued action yet: the arm held its position
 
+    @property
+    def camera_keys(self) -> list[str]:
+        return self.runner.camera_keys
+
     def reset(self) -> None:
         self.close()
         self.runner.reset()

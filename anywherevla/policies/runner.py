@@ -21,6 +21,7 @@ import numpy as np
 
 from anywherevla.policies.normalization import check_normalization
 from anywherevla.robots.hermesbot_description import MOTORS, VLA_CAMERAS
+from anywherevla.robots.interface import observe
 
 logger = logging.getLogger(__name__)
 
@@ -318,13 +319,15 @@ def run_policy(
     Time is the robot's ``clock`` when it has one (the simulator's: ``send_action`` advances it by one
     period, so there is next to nothing to wait), else wall time. Periods end on a fixed schedule
     (start + k / fps), so waits do not accumulate drift; a period that ends later than its deadline
-    counts as an overrun. ``on_command`` is called after each command is sent (the executor's command window).
+    counts as an overrun. Only the cameras the policy names in ``camera_keys`` are read (all when it names
+    none: LeRobot's observation). ``on_command`` is called after each command is sent (the executor's command window).
     """
     if max_steps is None and duration_s is None and should_stop is None:
         raise ValueError("give max_steps, duration_s or should_stop, or the run never ends")
     if fps <= 0:
         raise ValueError(f"fps must be positive, got {fps}")
     clock = getattr(robot, "clock", None) or _WallClock()
+    cameras = getattr(runner, "camera_keys", None)  # the cameras the policy looks at (None: all)
     period_s = 1.0 / fps
     run = PolicyRun()
     runner.reset()
@@ -334,7 +337,7 @@ def run_policy(
         tick = clock.now()
         if duration_s is not None and tick - start >= duration_s - MIN_SLEEP_S:
             break
-        observation = robot.get_observation()
+        observation = observe(robot, cameras)
         if should_stop is not None and should_stop(observation):
             run.stopped_early = True
             break

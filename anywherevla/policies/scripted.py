@@ -56,6 +56,9 @@ class Refinement:
 
 
 class ScriptedGraspPolicy:
+    # It looks at no VLA camera (the navigation camera's depth, once, before the motion): none is read
+    camera_keys: tuple[str, ...] = ()
+
     def __init__(self, robot, detector: Detector | None, config: ScriptedGraspConfig | None = None):
         self.robot = robot
         self.detector = detector

@@ -15,12 +15,18 @@ The contract of a sensor read is the same on every robot:
 - waiting for the next sample is its own call, ``wait_for_scan(after_seq, timeout_s)``, used where a
   wait is meant (start-up, a preflight check);
 - a read before the sensor delivered anything raises :class:`SensorNotReady`, naming the sensor.
+
+LeRobot's ``get_observation()`` reads every VLA camera. Our robots also take ``cameras`` (the names to
+read); :func:`observe` passes it where the robot takes it, so a phase reads only the cameras its policy
+uses (none for the scripted grasp) and a camera nobody reads is not asked for frames.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
@@ -109,6 +115,30 @@ class WallClock:
     def sleep(self, duration_s: float) -> None:
         if duration_s > 0:
             time.sleep(duration_s)
+
+
+def selected_cameras(cameras: dict, names: Iterable[str] | None) -> list[str]:
+    """The names of ``cameras`` to read for a ``get_observation(cameras=names)`` (None: all); ValueError
+    naming the robot's cameras when one is not among them."""
+    if names is None:
+        return list(cameras)
+    names = list(names)
+    unknown = [n for n in names if n not in cameras]
+    if unknown:
+        raise ValueError(f"unknown cameras {unknown}; this robot's cameras are {sorted(cameras) or 'none'}")
+    return names
+
+
+def observe(robot, cameras: Iterable[str] | None = None) -> dict:
+    """``robot.get_observation()`` reading only ``cameras`` (None: all) where the robot takes a camera
+    selection (ours do; LeRobot's robots read all)."""
+    if cameras is None:
+        return robot.get_observation()
+    try:
+        takes = "cameras" in inspect.signature(robot.get_observation).parameters
+    except (TypeError, ValueError):
+        takes = False
+    return robot.get_observation(cameras=list(cameras)) if takes else robot.get_observation()
 
 
 @runtime_checkable

@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 import weakref
+from collections.abc import Iterable
 from functools import cached_property
 
 from lerobot.lerobot_types import RobotAction, RobotObservation
@@ -24,7 +25,7 @@ from lerobot.utils.decorators import check_if_already_connected, check_if_not_co
 from lerobot.utils.errors import DeviceNotConnectedError
 
 from anywherevla.robots.hermesbot_description import MOTORS
-from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D
+from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, selected_cameras
 from anywherevla.sim.config_hermesbot_sim import HermesBotSimConfig
 
 logger = logging.getLogger(__name__)
@@ -158,15 +159,16 @@ class HermesBotSim(Robot):
 
     # ----- LeRobot I/O ----------------------------------------------------------------------------
     @check_if_not_connected
-    def get_observation(self) -> RobotObservation:
+    def get_observation(self, cameras: Iterable[str] | None = None) -> RobotObservation:
+        """Joints, base velocities and the VLA cameras' images; ``cameras`` names those rendered (None: all)."""
         sim = self.simulation
         obs: RobotObservation = {f"{m}.pos": v for m, v in sim.arm_positions_deg().items()}
         if self.config.use_base:
             v, w = sim.measured_base_velocity
             obs["x.vel"] = float(v)
             obs["theta.vel"] = math.degrees(w)
-        for name, camera in self.cameras.items():
-            obs[name] = camera.read()
+        for name in selected_cameras(self.cameras, cameras):
+            obs[name] = self.cameras[name].read()
         return obs
 
     @check_if_not_connected

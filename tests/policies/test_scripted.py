@@ -62,3 +62,36 @@ def test_no_detection_keeps_the_estimate_and_says_why():
             ScriptedGraspPolicy(robot, Blind()).step({}, "task")
     finally:
         robot.disconnect()
+
+
+def test_the_scripted_motion_reads_no_vla_camera():
+    """run_policy asks the robot for the cameras the policy names (the scripted grasp: none), so the robot's
+    VLA cameras are not read while the scripted motion drives the arm."""
+    robot = HermesBotSim(
+        HermesBotSimConfig(
+            world="apartment",
+            seed=0,
+            scene="pickplace",
+            use_base=False,
+            camera_names=["wrist"],
+            camera_width=64,
+            camera_height=48,
+        )
+    )
+    robot.connect()
+    try:
+        asked = []
+        get_observation = robot.get_observation
+
+        def recording(cameras=None):
+            asked.append(cameras)
+            return get_observation(cameras=cameras)
+
+        robot.get_observation = recording
+        policy = ScriptedGraspPolicy(robot, None)
+        obj, pose = map_target_from_here(robot, "bottle")
+        policy.prepare("bottle", base_frame(obj.centroid, pose))
+        run_policy(robot, policy, "Pick up the bottle", max_steps=5)
+        assert asked == [[]] * 5
+    finally:
+        robot.disconnect()

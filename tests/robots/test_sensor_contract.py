@@ -21,7 +21,7 @@ import pytest
 import yaml
 
 from anywherevla.navigation.localization import make_pose_source
-from anywherevla.robots.interface import CameraFrame, LidarScan
+from anywherevla.robots.interface import CameraFrame, LidarScan, observe
 
 ROOM = {
     "name": "contract_room",
@@ -51,7 +51,9 @@ def under_test(request, tmp_path_factory):
 
         world = tmp_path_factory.mktemp("world") / "room.yaml"
         world.write_text(yaml.safe_dump(ROOM))
-        robot = HermesBotSim(HermesBotSimConfig(world=str(world), camera_names=[]))
+        robot = HermesBotSim(
+            HermesBotSimConfig(world=str(world), camera_names=["wrist", "base"], camera_width=64, camera_height=48)
+        )
         robot.connect()
 
         def silence() -> float:
@@ -160,3 +162,18 @@ def test_the_lidar_odometry_registers_every_rotation_once(under_test):
     assert stats["rotations"] == source.last_seq - start_seq + 1 and stats["rotations_missed"] == 0
     assert stats["rotations"] == stats["scans_used"] == stats["scans_deskewed"]
     assert stats["scans_dropped_stale"] == stats["scans_dropped_malformed"] == stats["registrations_failed"] == 0
+
+
+def test_only_the_cameras_asked_for_are_read(under_test):
+    """A phase reads only the cameras its policy looks at: the scripted grasp none, so the VLA cameras are not
+    asked for frames while it drives the arm."""
+    robot = under_test.robot
+    cameras = list(robot.cameras)
+    assert len(cameras) >= 2
+    bare = observe(robot, [])
+    assert "gripper.pos" in bare and not set(cameras) & set(bare)
+    one = observe(robot, cameras[:1])
+    assert one[cameras[0]].ndim == 3 and not set(cameras[1:]) & set(one)
+    assert set(cameras) <= set(robot.get_observation())  # LeRobot's observation: every camera
+    with pytest.raises(ValueError, match="this robot's cameras are"):
+        robot.get_observation(cameras=["no_such_camera"])

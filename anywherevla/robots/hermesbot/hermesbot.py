@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Iterable
 from functools import cached_property
 
 import numpy as np
@@ -39,7 +40,7 @@ from anywherevla.robots.hermesbot.depth_alignment import DepthToColor, realsense
 from anywherevla.robots.hermesbot.feetech_timeout import set_reply_timeout
 from anywherevla.robots.hermesbot.vlp16 import VLP16, mounting_transform
 from anywherevla.robots.hermesbot_description import MOTORS
-from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, SensorNotReady, WallClock
+from anywherevla.robots.interface import CameraFrame, LidarScan, Pose2D, SensorNotReady, WallClock, selected_cameras
 
 logger = logging.getLogger(__name__)
 
@@ -203,14 +204,16 @@ class HermesBot(Robot):
 
     # ----- LeRobot I/O ----------------------------------------------------------------------------
     @check_if_not_connected
-    def get_observation(self) -> RobotObservation:
+    def get_observation(self, cameras: Iterable[str] | None = None) -> RobotObservation:
+        """The arm's joints, the base's velocities and the VLA cameras' newest images; ``cameras`` names the
+        cameras to read (None: all, LeRobot's observation): a camera nobody reads is not asked for frames."""
         obs: RobotObservation = self.arm.get_observation()
         if self.config.use_base:
             v, w = self.base.measured_velocity
             obs["x.vel"] = v
             obs["theta.vel"] = math.degrees(w)
-        for name, camera in self.cameras.items():
-            obs[name] = camera.read_latest()
+        for name in selected_cameras(self.cameras, cameras):
+            obs[name] = self.cameras[name].read_latest()
         return obs
 
     @check_if_not_connected

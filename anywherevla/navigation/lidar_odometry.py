@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 import numpy as np
 
@@ -31,8 +32,13 @@ from anywherevla.navigation.localization import (
     register_pose_source,
     relative_transform,
 )
+from anywherevla.navigation.mapping.deskew import deskew_scan
 from anywherevla.navigation.pose_history import PoseHistory
 from anywherevla.robots.interface import LidarScan, Pose2D
+
+# De-skewed rotations kept for the mapping step that places them (it runs right after the registration; a
+# second of rotations covers a step that comes late)
+DESKEWED_KEPT = 10
 
 
 class KissIcpSource(PoseSource):
@@ -74,6 +80,8 @@ class KissIcpSource(PoseSource):
         self._map_pose: np.ndarray | None = None  # pose of the last scan added to the local map
         self._last_seq: int | None = None  # seq of the last rotation handled
         self._last_stamp_s: float | None = None
+        # The newest rotations as their registration de-skewed them (for the grids: one de-skew a rotation)
+        self._deskewed: deque[LidarScan] = deque(maxlen=DESKEWED_KEPT)
         self.last_registration_s = 0.0
         self.stats = {
             "rotations": 0,
@@ -127,7 +135,7 @@ class KissIcpSource(PoseSource):
             self._propagate_matrix(odom, odometry_pose)
             return False
         self._last_stamp_s = stamp
-        points, times = usable
+        points, times, keep = usable
         if len(points) < self.config.min_points:
             self.stats["scans_dropped_empty"] += 1
             self._propagate_matrix(odom, odometry_pose)
@@ -147,7 +155,7 @@ class KissIcpSource(PoseSource):
         previous = np.array(self._icp.last_pose, dtype=float)
 
         start = time.perf_counter()
-        points = self._deskew(points, times, stamp)
+        points = self._deskew(scan, points, times, keep, stamp)
         new_pose = self._register(points)
         self.last_registration_s = time.perf_counter() - start
         if new_pose is None:
@@ -166,13 +174,17 @@ class KissIcpSource(PoseSource):
         return True
 
     # -- the steps --
-    def _deskew(self, points: np.ndarray, times: np.ndarray | None, stamp_s: float) -> np.ndarray:
-        """KISS-ICP's de-skewing: each point moved by the base's motion between its time and the rotation's
-        last point, for a motion spread evenly over the rotation's times (the wheels' when they cover it,
-        else KISS-ICP's constant velocity ``last_delta``)."""
+    def _deskew(self, scan: LidarScan, points: np.ndarray, times, keep: np.ndarray, stamp_s: float) -> np.ndarray:
+        """KISS-ICP's de-skewing (:func:`~anywherevla.navigation.mapping.deskew.deskew_scan`): each point moved
+        by the base's motion between its time and the rotation's last point, for a motion spread evenly over
+        the rotation's times (the wheels' when they cover it, else KISS-ICP's constant velocity
+        ``last_delta``). The whole rotation is de-skewed, in the LiDAR's frame, and kept for the grids
+        (:meth:`deskewed_scan`); the usable points (``keep``, moved into the base frame) are registered."""
         if not self.config.deskew or times is None or len(times) == 0:
             return points
-        first_s, last_s = float(times.min()), float(times.max())
+        whole = np.asarray(scan.point_time_s, dtype=np.float64)  # every point's, not only the usable ones'
+        whole = whole[np.isfinite(whole)]
+        first_s, last_s = float(whole.min()), float(whole.max())
         if last_s - first_s <= 0:
             return points  # one instant: nothing to undo (KISS-ICP would divide by zero)
         start, end = stamp_s + first_s, stamp_s + last_s
@@ -180,8 +192,16 @@ class KissIcpSource(PoseSource):
             motion = self._odometry.motion(start, end)
         else:
             motion = self._icp.last_delta
+        deskewed = deskew_scan(scan, motion)
+        self._deskewed.append(deskewed)
         self.stats["scans_deskewed"] += 1
-        return self._icp.preprocessor.preprocess(points, times.astype(np.float64), motion)
+        mount = np.asarray(scan.lidar_to_base, dtype=np.float64)
+        return np.asarray(deskewed.points_xyz, dtype=np.float64)[keep] @ mount[:3, :3].T + mount[:3, 3]
+
+    def deskewed_scan(self, seq: int) -> LidarScan | None:
+        """The rotation ``seq`` as its registration de-skewed it (LiDAR frame, every point; None when it was
+        not, or is no longer kept): the grids use it rather than de-skew it a second time."""
+        return next((s for s in reversed(self._deskewed) if s.seq == seq), None)
 
     def _register(self, points: np.ndarray) -> np.ndarray | None:
         """KISS-ICP's ``register_frame`` after its pre-processing, adding the scan to the local map on key
@@ -225,9 +245,9 @@ class KissIcpSource(PoseSource):
             or turned_deg >= self.config.map_update_min_rotation_deg
         )
 
-    def _usable_points(self, scan: LidarScan) -> tuple[np.ndarray, np.ndarray | None] | None:
-        """Finite points inside the range gate, in the base frame (float64), and their times (None when the
-        scan has none); None when the scan is malformed."""
+    def _usable_points(self, scan: LidarScan) -> tuple[np.ndarray, np.ndarray | None, np.ndarray] | None:
+        """Finite points inside the range gate, in the base frame (float64), their times (None when the
+        scan has none) and which of the scan's points they are (a mask); None when the scan is malformed."""
         try:
             points = np.asarray(scan.points_xyz, dtype=np.float64)
             mount = np.asarray(scan.lidar_to_base, dtype=np.float64)
@@ -237,7 +257,7 @@ class KissIcpSource(PoseSource):
             return None
         if points.ndim != 2 or points.shape[1] != 3 or mount.shape != (4, 4) or not np.isfinite(mount).all():
             if points.size == 0 and mount.shape == (4, 4) and np.isfinite(mount).all():
-                return np.zeros((0, 3)), None  # an empty scan of any shape is empty, not malformed
+                return np.zeros((0, 3)), None, np.zeros(0, bool)  # an empty scan of any shape is empty, not malformed
             return None
         if times is not None and times.shape != (len(points),):
             return None
@@ -246,11 +266,12 @@ class KissIcpSource(PoseSource):
         range_sq = np.einsum("ij,ij->i", points, points)
         keep &= (range_sq >= self.config.min_range_m**2) & (range_sq <= self.config.max_range_m**2)
         points = points[keep] @ mount[:3, :3].T + mount[:3, 3]
-        times = None if times is None else times[keep]
         if self.config.min_point_height_m is not None:
-            high = points[:, 2] >= self.config.min_point_height_m
-            points, times = points[high], (None if times is None else times[high])
-        return points, times
+            low = points[:, 2] < self.config.min_point_height_m
+            keep[np.flatnonzero(keep)[low]] = False
+            points = points[~low]
+        times = None if times is None else times[keep]
+        return points, times, keep
 
     # -- helpers --
     def _count_rotation(self, seq) -> None:

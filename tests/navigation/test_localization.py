@@ -340,3 +340,30 @@ def test_config_from_a_mapping_and_to_kiss_icp():
 def test_sim_truth_needs_a_simulated_robot():
     with pytest.raises(ValueError, match="sim_truth.*hermesbot_sim"):
         make_pose_source("sim_truth", _ReplayRobot([None]))
+
+
+def test_a_rotation_is_de_skewed_once_for_the_registration_and_the_grids(drive):
+    """The fused source de-skews each whole rotation (LiDAR frame) for its registration and keeps it; the mapper
+    places that one rather than de-skewing the rotation again, and it agrees with the mapper's own de-skewing
+    (the pose history's motion over the rotation)."""
+    from anywherevla.navigation.mapping.deskew import deskew_scan, rotation_motion
+    from anywherevla.navigation.mapping.mapper import Mapper
+
+    robot, source = drive["robot"], drive["sources"]["kiss_icp+wheel"]
+    seq = source.last_seq
+    raw = next(s for s in robot.read_scans(seq - 1) if s.seq == seq)
+    deskewed = source.deskewed_scan(seq)
+    assert deskewed is not None and len(deskewed) == len(raw) and not np.any(deskewed.point_time_s)
+    moved = np.linalg.norm(deskewed.points_xyz - raw.points_xyz, axis=1)
+    assert np.nanmax(moved) > 0.01  # at 0.25 m/s the rotation's first points are 2.5 cm off
+    own = deskew_scan(raw, rotation_motion(raw, source.pose_at))
+    assert np.nanmedian(np.linalg.norm(own.points_xyz - deskewed.points_xyz, axis=1)) < 0.005
+
+    class Blind:
+        def detect(self, rgb, class_names):
+            return []
+
+    mapper = Mapper(robot, Blind(), source, [])
+    assert mapper.step()
+    placed = mapper.placed[-1].scan
+    assert placed is source.deskewed_scan(placed.seq) and mapper.stats["scans_deskewed"] == 1

@@ -5,8 +5,10 @@ sliding pose: placed with one pose, a wall seen at the start of the turn and aga
 a few degrees apart. :func:`deskew_scan` moves every point to where the sensor would have seen it at the
 rotation's stamp, with KISS-ICP's own de-skewing (each point moved by the fraction of the rotation's motion
 left after its time) and the base's motion during the rotation from the pose history
-(:func:`rotation_motion`). The grids and the people tracker use the result, placed with the pose at the
-scan's stamp. Ring, azimuth and order of the points are kept; the points' times become 0.
+(:func:`rotation_motion`), or the motion the LiDAR odometry de-skewed the rotation with for its registration
+(the mapper then takes that result: one de-skew a rotation). The grids and the people tracker use the result,
+placed with the pose at the scan's stamp. Ring, azimuth and order of the points are kept; the points' times
+become 0.
 """
 
 from __future__ import annotations

@@ -9,7 +9,8 @@ capture time. Without one, the detector runs inside the step. A step, a snapshot
 classes hold ``lock``, so the loops and the mission's thread may use the mapper at once.
 
 Every rotation the robot delivered since the last step enters the grids once, oldest first, de-skewed
-(:mod:`.deskew`) and placed with the pose at its stamp (``pose_source.pose_at``): a scan placed with the
+(:mod:`.deskew`; a LiDAR odometry that de-skewed it for its registration hands that over, so a rotation is
+de-skewed once) and placed with the pose at its stamp (``pose_source.pose_at``): a scan placed with the
 pose of the moment it is used lands where the robot has turned to since. A rotation stamped after the
 newest pose the source knows waits for the next step; one older than the pose history is dropped and
 counted, except the first step's (the robot's newest rotation, captured up to a rotation before the pose
@@ -190,14 +191,24 @@ class Mapper:
                 self.stats["scans_dropped_before_pose_history"] += 1
                 continue
             if self.config.deskew_scans and scan.point_time_s is not None:
-                motion = rotation_motion(scan, self.pose_source.pose_at)
-                if motion is not None:
-                    scan = deskew_scan(scan, motion)
-                    self.stats["scans_deskewed"] += 1
+                scan = self._deskewed(scan)
             self.grids.update_scan(scan, pose.as_matrix() @ scan.lidar_to_base)
             self.stats["scans"] += 1
             placed.append(PlacedScan(scan, pose))
         return placed
+
+    def _deskewed(self, scan: LidarScan) -> LidarScan:
+        """The rotation de-skewed: as the pose source's registration de-skewed it when it did (KISS-ICP), else
+        here with the motion of the pose history over the rotation's times (unchanged when that is unknown)."""
+        shared = getattr(self.pose_source, "deskewed_scan", None)
+        deskewed = shared(scan.seq) if shared is not None else None
+        if deskewed is None:
+            motion = rotation_motion(scan, self.pose_source.pose_at)
+            if motion is None:
+                return scan
+            deskewed = deskew_scan(scan, motion)
+        self.stats["scans_deskewed"] += 1
+        return deskewed
 
     def _pose_at_capture(self, stamp_s: float) -> Pose2D | None:
         """The pose to place a sample captured at ``stamp_s`` with (None: the history does not reach it)."""

@@ -43,12 +43,16 @@ class ManipulatePhase:
         place_check: PlaceCheck,
         motion_check: MotionCheck,
         points_at: Callable[[str, np.ndarray], np.ndarray],
-        window=None,
+        executor=None,
     ):
-        """window: the executor's :class:`~anywherevla.runtime.CommandWindow`, held while the policy commands
-        the arm (the mapping loop then works between arm commands); None: none."""
+        """executor: the robot side's (:mod:`anywherevla.runtime`): its :class:`~anywherevla.runtime.CommandWindow`
+        is held while the policy commands the arm (the mapping loop then works between arm commands), the
+        learned phase's looks into the box run through its ``submit``, and each attempt starts with its heap
+        frozen (``freeze_heap``); None: none of these."""
         self.robot, self.mapper, self.clock, self.controller = robot, mapper, clock, controller
-        self.window = window
+        self.window = getattr(executor, "window", None)
+        self.submit = getattr(executor, "submit", None)
+        self._freeze_heap = getattr(executor, "freeze_heap", None)
         self.config, self.policy_factory = config, policy_factory
         self.place_check, self.motion_check, self.points_at = place_check, motion_check, points_at
 
@@ -88,7 +92,7 @@ class ManipulatePhase:
                 stop_rule = None
                 should_stop = lambda _obs, p=policy: p.done  # noqa: E731
             else:  # a learned policy: stop once the object is seen in the box after the gripper let go
-                stop_rule = should_stop = PlaceStopRule(self.place_check, query)
+                stop_rule = should_stop = PlaceStopRule(self.place_check, query, submit=self.submit)
             run = self._run_policy(policy, graph.vla_prompt, c.manipulate_timeout_s, should_stop)
             details.update(steps=run.steps, policy_s=round(run.duration_s, 2), stopped_early=run.stopped_early)
             pace = {"steps": run.steps, **run.command_intervals(), "overruns": run.overruns}
@@ -116,6 +120,8 @@ class ManipulatePhase:
     def _run_policy(self, policy, prompt: str, duration_s: float, should_stop):
         from anywherevla.policies.runner import run_policy
 
+        if self._freeze_heap is not None:  # what the mission built so far is old: no collection walks it now
+            self._freeze_heap()
         window = self.window
         if window is None:
             return run_policy(self.robot, policy, prompt, duration_s=duration_s, should_stop=should_stop)

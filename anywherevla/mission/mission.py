@@ -161,7 +161,7 @@ class Mission:
             self.place_check,
             self.motion_check,
             self._points_at,
-            window=getattr(executor, "window", None),
+            executor=executor,
         )
         self.grounder = Grounder(mapper.snapshot, rooms or (), objects_fn=mapper.semantic_map.objects)
         self.on_tick = on_tick

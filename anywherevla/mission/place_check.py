@@ -28,6 +28,8 @@ Nothing here knows of a simulator: it reads ``robot.read_nav_camera()``, the det
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from concurrent.futures import Future
 from dataclasses import dataclass
 
 import numpy as np
@@ -289,12 +291,17 @@ class PlaceStopRule:
     robot clock, and has since let go (its reading out of that range: opened, or closed fully). From
     ``stop_settle_s`` later on, every ``stop_check_period_s``, while the gripper does not hold anything, one
     navigation frame is looked at; once ``stop_min_detections`` of those looks saw the object in the box, the run
-    stops. A regrasp (the gripper holding again) disarms it. Each look is one frame and one detection, so the
-    check costs the control loop little; the full verdict (:meth:`PlaceCheck.look_in_box`) comes after the run.
+    stops. A regrasp (the gripper holding again) disarms it. Each look is one frame and one detection; with
+    ``submit`` (the executor's) it runs off the control loop, and its answer is counted at the first call after
+    it is done (the next look starts ``stop_check_period_s`` after the last one started, and never while one is
+    out): a detector that takes a second then never holds the arm's commands. Without ``submit`` it runs inside
+    the call. The full verdict (:meth:`PlaceCheck.look_in_box`) comes after the run.
     """
 
     check: PlaceCheck
     class_name: str
+    submit: Callable[[Callable[[], float]], Future] | None = None
+    pending: Future | None = None  # the look out now
     held_since_s: float | None = None
     armed: bool = False
     next_look_s: float = -math.inf
@@ -316,22 +323,36 @@ class PlaceStopRule:
             return False  # passing through the holding range: neither holding nor let go
         if self.check.holding(gripper):
             self.held_since_s = now if self.held_since_s is None else self.held_since_s
-            if self.armed:  # holding again: a regrasp; start over
-                self.armed, self.hits = False, 0
+            if self.armed:  # holding again: a regrasp; start over (a look out now is not counted)
+                self.armed, self.hits, self.pending = False, 0, None
             return False
         if self.held_since_s is not None and now - self.held_since_s >= c.gripper_hold_min_s:
             self.armed = True
             self.next_look_s = now + c.stop_settle_s
         self.held_since_s = None
+        if self.pending is not None:
+            if not self.pending.done():
+                return False
+            look, self.pending = self.pending, None
+            if self.armed and self._count(look.result() > 0):
+                self.stopped_at_s = now
+                return True
         if not self.armed or now < self.next_look_s:
             return False
         self.next_look_s = now + c.stop_check_period_s
-        self.looks += 1
-        self.hits += self.check.in_box_score(self.class_name) > 0
-        if self.hits >= c.stop_min_detections:
+        if self.submit is not None:
+            self.pending = self.submit(lambda: self.check.in_box_score(self.class_name))
+            return False
+        if self._count(self.check.in_box_score(self.class_name) > 0):
             self.stopped_at_s = now
             return True
         return False
+
+    def _count(self, hit: bool) -> bool:
+        """One look's answer counted; True once enough looks saw the object in the box."""
+        self.looks += 1
+        self.hits += hit
+        return self.hits >= self.check.config.stop_min_detections
 
     def to_dict(self) -> dict:
         stopped = self.stopped_at_s is not None

@@ -184,7 +184,7 @@ class KissIcpSource(PoseSource):
             return points
         whole = np.asarray(scan.point_time_s, dtype=np.float64)  # every point's, not only the usable ones'
         whole = whole[np.isfinite(whole)]
-        first_s, last_s = float(whole.min()), float(whole.max())
+        first_s, last_s = (float(whole.min()), float(whole.max())) if len(whole) else (0.0, 0.0)
         if last_s - first_s <= 0:
             return points  # one instant: nothing to undo (KISS-ICP would divide by zero)
         start, end = stamp_s + first_s, stamp_s + last_s

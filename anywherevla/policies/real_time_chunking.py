@@ -73,6 +73,11 @@ class RealTimeChunkingRunner:
     def __init__(self, runner, fps: float, config: RealTimeChunkingConfig | None = None):
         if not supports_real_time_chunking(runner):
             raise ValueError(f"the policy {type(runner.policy).__name__} does not support real-time chunking")
+        # LeRobot's engine is imported now, at load: imported at the phase's first step, its modules' objects
+        # would be young, walked by every full collection of the garbage collector during the phase
+        from lerobot.rollout.inference.rtc import RTCInferenceEngine
+
+        self._engine_class = RTCInferenceEngine
         self.runner = runner
         self.fps = float(fps)
         self.config = config or RealTimeChunkingConfig()
@@ -108,7 +113,6 @@ class RealTimeChunkingRunner:
 
     def _start(self, task: str) -> None:
         from lerobot.policies.rtc.configuration_rtc import RTCConfig
-        from lerobot.rollout.inference.rtc import RTCInferenceEngine
 
         self.close()
         runner, c = self.runner, self.config
@@ -118,7 +122,7 @@ class RealTimeChunkingRunner:
         runner.policy.config.rtc_config = rtc
         runner.policy.init_rtc_processor()
         robot = SimpleNamespace(robot_type=runner.robot_type, action_features={k: float for k in runner.action_keys})
-        self._engine = RTCInferenceEngine(
+        self._engine = self._engine_class(
             policy=runner.policy,
             preprocessor=runner.preprocessor,
             postprocessor=runner.postprocessor,

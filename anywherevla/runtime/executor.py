@@ -15,6 +15,12 @@ own thread (the behaviour: navigation runs, exploration, approach) waits on the 
 
 Both count each loop's ticks, late starts and longest tick (:class:`LoopStats`).
 
+``submit(fn)`` runs a one-off job off the caller's thread and returns its ``Future`` (ROS 2's asynchronous
+service call): on threads in the executor's background worker, so a loop with a deadline (the arm's) never
+waits for a detection; in lockstep at once, in the caller's thread (the future is done when it returns), so a
+run stays deterministic. ``freeze_heap()`` moves what is alive now to the garbage collector's permanent
+generation where the executor froze it at start (a phase with a deadline begins with nothing old to walk).
+
 A loop registered with ``between_commands=True`` (the mapping loop) starts its ticks just after a command of
 the loop that holds the executor's :class:`CommandWindow` (the manipulate phase's 15 Hz arm loop), while
 that loop runs: on threads, a C call that keeps Python's interpreter lock through a long computation
@@ -30,6 +36,7 @@ import math
 import sys
 import threading
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -127,6 +134,10 @@ class Executor(Protocol):
 
     def stats(self) -> dict[str, dict]: ...
 
+    def submit(self, job: Callable[[], object]) -> Future: ...
+
+    def freeze_heap(self) -> None: ...
+
 
 class ExecutorClock:
     """The robot's clock as the mission's thread sees it: ``now()`` is the robot's; ``sleep()`` is where the
@@ -182,6 +193,9 @@ class _ExecutorBase:
     def _started(self, loop: Loop) -> None:
         loop.next_s = self.base_clock.now()
 
+    def freeze_heap(self) -> None:
+        """Nothing to freeze (only the threaded executor freezes the collector's heap)."""
+
     def __enter__(self):
         self.start()
         return self
@@ -204,6 +218,15 @@ class LockstepExecutor(_ExecutorBase):
 
     def shutdown(self) -> None:
         self.running = False
+
+    def submit(self, job: Callable[[], object]) -> Future:
+        """``job`` run now, in the caller's thread: the returned future is done."""
+        future: Future = Future()
+        try:
+            future.set_result(job())
+        except Exception as error:  # the caller sees it in future.result(), as on threads
+            future.set_exception(error)
+        return future
 
     def wait(self, duration_s: float) -> None:
         """Advance the clock by ``duration_s``, running each loop whenever it falls due on the way (ties in
@@ -252,6 +275,7 @@ class ThreadedExecutor(_ExecutorBase):
         self._saved_switch_interval_s: float | None = None
         self._stop = threading.Event()
         self._threads: dict[str, threading.Thread] = {}
+        self._background: ThreadPoolExecutor | None = None
         self.error: BaseException | None = None
         self.failed_loop: str | None = None
 
@@ -265,6 +289,17 @@ class ThreadedExecutor(_ExecutorBase):
             gc.freeze()
         for loop in self.loops:
             self._started(loop)
+
+    def submit(self, job: Callable[[], object]) -> Future:
+        """``job`` run in the executor's background worker (one thread, jobs in order)."""
+        if self._background is None:
+            self._background = ThreadPoolExecutor(max_workers=1, thread_name_prefix="executor-background")
+        return self._background.submit(job)
+
+    def freeze_heap(self) -> None:
+        """``gc.freeze()`` again, when the executor froze the heap at start."""
+        if self.freeze_gc and self.running:
+            gc.freeze()
 
     def _started(self, loop: Loop) -> None:
         super()._started(loop)
@@ -319,6 +354,9 @@ class ThreadedExecutor(_ExecutorBase):
             if thread is not current:
                 thread.join(timeout=5.0)
         self._threads.clear()
+        if self._background is not None:
+            self._background.shutdown(wait=True, cancel_futures=True)
+            self._background = None
         if self._saved_switch_interval_s is not None:
             sys.setswitchinterval(self._saved_switch_interval_s)
             self._saved_switch_interval_s = None

@@ -2,13 +2,14 @@
 confirmed, and a policy that cannot say it is done stops as soon as the check sees the object in the box."""
 
 import math
+import time
 
 import pytest
 import yaml
 
 from anywherevla.config import AnywhereVLAConfig
 from anywherevla.eval.episode import open_session, run_instruction
-from anywherevla.mission.place_check import PlaceCheckConfig, box_region_px, overlap_fraction
+from anywherevla.mission.place_check import PlaceCheck, PlaceCheckConfig, box_region_px, overlap_fraction
 from anywherevla.policies.scripted import ScriptedGraspPolicy
 from anywherevla.robots.hermesbot_description import HermesBotGeometry
 from anywherevla.sim.pickplace import object_in_box
@@ -168,3 +169,37 @@ def test_the_box_projected_into_the_navigation_image_holds_a_bottle_standing_in_
         assert overlap_fraction(truth, region) > 0.9, (truth, region)
     finally:
         robot.disconnect()
+
+
+def test_the_stop_rules_looks_run_off_the_arm_loop_with_the_executors_submit():
+    """A look that takes 0.3 s (a real detector on the robot's computer) never holds a call of the stop rule,
+    which the arm's 15 Hz loop makes every period: the looks run in the executor's background worker and are
+    counted once done."""
+    from types import SimpleNamespace
+
+    from anywherevla.mission.place_check import PlaceStopRule
+    from anywherevla.robots.interface import WallClock
+    from anywherevla.runtime import ThreadedExecutor
+
+    class SlowCheck:
+        config = PlaceCheckConfig(stop_settle_s=0.0, stop_check_period_s=0.05, gripper_hold_min_s=0.1)
+        robot = SimpleNamespace(clock=WallClock())
+        holding = PlaceCheck.holding
+
+        def in_box_score(self, class_name):
+            time.sleep(0.3)
+            return 0.8
+
+    executor = ThreadedExecutor(WallClock())
+    with executor:
+        rule = PlaceStopRule(SlowCheck(), "bottle", submit=executor.submit)
+        start, longest, stopped = time.monotonic(), 0.0, False
+        while not stopped and time.monotonic() - start < 5.0:
+            elapsed = time.monotonic() - start
+            gripper = 50.0 if elapsed < 0.3 else 100.0  # held the bottle, then let go over the box
+            call = time.monotonic()
+            stopped = rule({"gripper.pos": gripper})
+            longest = max(longest, time.monotonic() - call)
+            time.sleep(1 / 15)
+    assert stopped and rule.looks == rule.hits == SlowCheck.config.stop_min_detections
+    assert longest < 0.05, longest  # inline, a call with a look would take the look's 0.3 s

@@ -215,6 +215,10 @@ def test_bad_scans_are_dropped_and_counted(drive):
     assert source.stats["scans_dropped_malformed"] == 3 and source.pose == pose
     assert source.stats["scans_used"] == 2
 
+    no_times = replace(_scan(good, good.points_xyz, 10, 0.8), point_time_s=np.full(len(good), np.nan, np.float32))
+    assert source.register_scan(no_times, odom)  # points without usable times are registered as they are
+    assert source.deskewed_scan(10) is None and source.stats["scans_used"] == 3
+
 
 def test_the_fused_source_keeps_moving_with_the_wheels_over_dropped_scans(drive):
     good, _ = drive["scans"]

@@ -132,6 +132,38 @@ def test_threads_freeze_what_is_alive_at_start_so_a_full_collection_does_not_wal
     assert gc.get_freeze_count() == 0
 
 
+def test_submit_runs_a_job_off_the_callers_thread_on_threads_and_at_once_in_lockstep():
+    def slow():
+        time.sleep(0.3)
+        return threading.current_thread().name
+
+    executor = ThreadedExecutor(WallClock())
+    with executor:
+        start = time.monotonic()
+        future = executor.submit(slow)
+        assert time.monotonic() - start < 0.05 and not future.done()  # the caller goes on
+        assert future.result(timeout=2.0).startswith("executor-background")
+    lockstep = LockstepExecutor(SteppedClock())
+    with lockstep:
+        future = lockstep.submit(lambda: threading.current_thread().name)
+        assert future.done() and future.result() == threading.current_thread().name  # deterministic: inline
+        failed = lockstep.submit(lambda: 1 / 0)
+        assert failed.done() and isinstance(failed.exception(), ZeroDivisionError)
+
+
+def test_freeze_heap_freezes_what_a_phase_finds_alive():
+    import gc
+
+    executor = ThreadedExecutor(WallClock(), freeze_gc=True)
+    with executor:
+        before = gc.get_freeze_count()
+        built = [[i] for i in range(20_000)]  # what the mission built since the start (the map, the poses)
+        executor.freeze_heap()
+        assert gc.get_freeze_count() >= before + len(built)
+    assert gc.get_freeze_count() == 0
+    LockstepExecutor(SteppedClock()).freeze_heap()  # nothing to freeze there
+
+
 def test_a_loop_between_commands_starts_its_ticks_just_after_the_holders_commands():
     """While a commander holds the window, each tick of a ``between_commands`` loop starts just after one of its
     commands (a tick whose C calls keep the interpreter lock then falls in the commander's slack); released,

@@ -3,28 +3,28 @@
 robot:
   type: hermesbot
   id: hermesbot_twin
-  calibration_dir: /tmp/tw_tiny4/twin
+  calibration_dir: /tmp/rec/apartment_seed0_tiny_smolvla2/twin
   port: /dev/pts/2
   arm_reply_timeout_ms: 250.0
   use_base: true
   cameras:
     wrist:
       type: zmq_rgbd
-      address: tcp://127.0.0.1:37953
+      address: tcp://127.0.0.1:35109
       width: 640
       height: 480
       fps: 15
       camera: wrist
     base:
       type: zmq_rgbd
-      address: tcp://127.0.0.1:37953
+      address: tcp://127.0.0.1:35109
       width: 640
       height: 480
       fps: 15
       camera: base
     third_person:
       type: zmq_rgbd
-      address: tcp://127.0.0.1:37953
+      address: tcp://127.0.0.1:35109
       width: 640
       height: 480
       fps: 15
@@ -35,7 +35,7 @@ robot:
     baudrate: 115200
   lidar:
     host: 127.0.0.1
-    port: 36671
+    port: 47537
     sensor_ip: 127.0.0.1
     xyz_m:
     - -0.12
@@ -43,7 +43,7 @@ robot:
     - 1.08
   nav_camera:
     type: zmq_rgbd
-    address: tcp://127.0.0.1:37953
+    address: tcp://127.0.0.1:35109
     width: 640
     height: 480
     fps: 15

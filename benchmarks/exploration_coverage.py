@@ -3,7 +3,7 @@
     python benchmarks/exploration_coverage.py --world apartment --radius 5 --seeds 0 1 2 3 4 --max-time 300
 
 Per seed: camera coverage of the reachable floor within R_e (world-file truth), simulated time, wall
-time, distance driven, robot-world contact steps (collisions), goals reached / blacklisted. The issue's
+time, distance driven, robot-world contact steps (collisions), goals reached / blacklisted. The
 targets: apartment R_e = 5 m, >= 90 % in under 5 simulated minutes; lab R_e = 10 m, in under 12.
 """
 

@@ -12,7 +12,7 @@ KISS-ICP sources, the wall time of each registration (median and p95, ms) with t
 one core (``--all-cores`` to lift that). The ``kiss_icp`` source's pose is that of the last scan, so its
 errors include up to one control period of motion (1.5 cm at 0.3 m/s). The JSON adds a once-a-second
 trace per source (time, true world x/y, position and yaw error) and the KISS-ICP settings used.
-The issue's target: KISS-ICP final position error < 0.10 m after 60 s in ``lab``.
+The target: KISS-ICP final position error < 0.10 m after 60 s in ``lab``.
 In 60 s the route covers the workshop and the east corridor up to y = 10.35 m and back to y = 8.25 m
 (17 m; the last two goals are not reached).
 """

@@ -39,7 +39,7 @@ from tests.robots.hermesbot.lidar_room import Room
 
 REPO = Path(__file__).resolve().parents[2]
 TICKS_PER_REV = 3840.0
-# What the issue asks of a stop: the wheels at zero this soon after the signal (seconds).
+# What a stop must do: the wheels at zero this soon after the signal (seconds).
 STOP_WITHIN_S = 0.5
 
 
@@ -296,7 +296,7 @@ def test_a_signal_stops_the_wheels_at_once(driven_base, signum):
 def test_a_killed_process_is_stopped_by_the_controllers_watchdog(driven_base):
     """SIGKILL leaves no one to send a stop: the controllers' own 0.5 s command timeout must. The last
     setpoint came at most one control period (0.04 s) before the kill, so the wheels stop 0.5 s after
-    it; the bound asserted is that plus the 0.5 s the issue allows for a stop."""
+    it; the bound asserted is that plus the 0.5 s a stop is allowed."""
     process, peer = driven_base
     timeout_s = ModbusBaseConfig().controller_timeout_s
     killed = time.monotonic()

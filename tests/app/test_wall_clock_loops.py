@@ -1,5 +1,5 @@
 """The robot side's loops on the wall clock: `run --robot` on the twin commands the base steadily (the
-intervals between the mission's `send_base_velocity` commands within the issue's bounds: p99 <= 100 ms, max
+intervals between the mission's `send_base_velocity` commands within the robot's bounds: p99 <= 100 ms, max
 <= 300 ms), also when the detector takes a second per frame, and KISS-ICP registers the rotations."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import anywherevla  # noqa: F401  (registers the robot and camera types)
 from anywherevla.app.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
-# The issue's bounds on the intervals between base commands (seconds).
+# The bounds on the intervals between base commands (seconds).
 P99_BOUND_S, MAX_BOUND_S = 0.100, 0.300
 # Share of the rotations the LiDAR odometry must register.
 REGISTERED_SHARE = 0.95

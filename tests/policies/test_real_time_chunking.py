@@ -14,7 +14,7 @@ from anywherevla.robots.interface import WallClock
 from tests.policies.conftest import arm_only_sim_config
 
 TASK = "Pick up the bottle and place it in the blue box"
-# The bound on the gap between two arm commands (seconds).
+# The bound on the gap between two arm commands (seconds).
 MAX_ARM_GAP_S = 0.100
 
 

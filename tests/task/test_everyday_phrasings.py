@@ -147,7 +147,7 @@ def test_a_verb_never_joins_an_open_vocabulary_noun_phrase():
     assert parse_instruction("pick up the tea set", open_vocabulary=True).target.class_name == "tea set"
 
 
-def test_the_issue_sentences_give_their_graphs():
+def test_the_everyday_sentences_give_their_graphs():
     apartment = read_world_names("apartment")
     g = parse_instruction(
         "hey robot, could you fetch me that white cup sitting on the coffee table?",

@@ -54,7 +54,7 @@ def test_the_papers_template_without_its_final_sentence_stays_with_the_object():
     )
 
 
-def test_the_issues_phrasings():
+def test_the_paper_style_phrasings():
     assert summary("put the cup into the box and bring it back") == (
         FULL,
         "cup",

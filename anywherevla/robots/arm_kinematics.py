@@ -126,7 +126,8 @@ def grasp_axis(horizontal_xy, pitch_deg: float) -> np.ndarray:
 
 class ReachModel:
     """Horizontal distances from the arm's base at which a grasp with the tool ``pitch_deg`` below the
-    horizontal (0: a side grasp) is solvable, per grasp height, found by IK on the arm's model and cached."""
+    horizontal (0: a side grasp) is solvable, per grasp height, found by IK on the arm's model and cached, in
+    memory and on disk (:mod:`anywherevla.robots.reach_table`: a later process reads them without the IK)."""
 
     def __init__(
         self,
@@ -141,15 +142,21 @@ class ReachModel:
         self.step_m = step_m
         self.max_distance_m = max_distance_m
         self.height_step_m = height_step_m
-        self._cache: dict[int, tuple[float, float] | None] = {}
+        self._table = None  # the windows on disk, opened at the first height asked for
 
     def horizontal_range(self, height_m: float) -> tuple[float, float] | None:
         """(min, max) horizontal distance from the shoulder-pan axis for a grasp at ``height_m`` above the
         floor, or None when no distance works."""
+        from anywherevla.robots.reach_table import ReachTable
+
+        if self._table is None:
+            self._table = ReachTable.for_model(self)
         key = int(round(height_m / self.height_step_m))
-        if key not in self._cache:
-            self._cache[key] = self._scan(key * self.height_step_m)
-        return self._cache[key]
+        found, window = self._table.get(key)
+        if not found:
+            window = self._scan(key * self.height_step_m)
+            self._table.put(key, window)
+        return window
 
     def _scan(self, height_m: float) -> tuple[float, float] | None:
         g = self.kinematics.geometry

@@ -46,9 +46,13 @@ def _code_digest() -> str:
 
     from anywherevla.robots.arm_kinematics import ArmKinematics, ReachModel
 
-    code = inspect.getsource(ReachModel._scan) + inspect.getsource(ArmKinematics.solve)
-    code += f"mink {getattr(mink, '__version__', '?')} mujoco {mujoco.__version__}"
-    return hashlib.sha256(code.encode()).hexdigest()
+    digest = hashlib.sha256(f"mink {getattr(mink, '__version__', '?')} mujoco {mujoco.__version__}".encode())
+    for function in (ReachModel._scan, ArmKinematics.solve):
+        try:
+            digest.update(inspect.getsource(function).encode())
+        except (OSError, TypeError):  # installed without its sources: the compiled code stands for them
+            digest.update(function.__code__.co_code)
+    return digest.hexdigest()
 
 
 def table_key(model) -> str:

@@ -135,7 +135,7 @@ class KissIcpSource(PoseSource):
             self._propagate_matrix(odom, odometry_pose)
             return False
         self._last_stamp_s = stamp
-        points, times, keep = usable
+        points, keep = usable
         if len(points) < self.config.min_points:
             self.stats["scans_dropped_empty"] += 1
             self._propagate_matrix(odom, odometry_pose)
@@ -155,7 +155,7 @@ class KissIcpSource(PoseSource):
         previous = np.array(self._icp.last_pose, dtype=float)
 
         start = time.perf_counter()
-        points = self._deskew(scan, points, times, keep, stamp)
+        points = self._deskew(scan, points, keep, stamp)
         new_pose = self._register(points)
         self.last_registration_s = time.perf_counter() - start
         if new_pose is None:
@@ -174,13 +174,13 @@ class KissIcpSource(PoseSource):
         return True
 
     # -- the steps --
-    def _deskew(self, scan: LidarScan, points: np.ndarray, times, keep: np.ndarray, stamp_s: float) -> np.ndarray:
+    def _deskew(self, scan: LidarScan, points: np.ndarray, keep: np.ndarray, stamp_s: float) -> np.ndarray:
         """KISS-ICP's de-skewing (:func:`~anywherevla.navigation.mapping.deskew.deskew_scan`): each point moved
         by the base's motion between its time and the rotation's last point, for a motion spread evenly over
         the rotation's times (the wheels' when they cover it, else KISS-ICP's constant velocity
         ``last_delta``). The whole rotation is de-skewed, in the LiDAR's frame, and kept for the grids
         (:meth:`deskewed_scan`); the usable points (``keep``, moved into the base frame) are registered."""
-        if not self.config.deskew or times is None or len(times) == 0:
+        if not self.config.deskew or getattr(scan, "point_time_s", None) is None:
             return points
         whole = np.asarray(scan.point_time_s, dtype=np.float64)  # every point's, not only the usable ones'
         whole = whole[np.isfinite(whole)]
@@ -245,9 +245,9 @@ class KissIcpSource(PoseSource):
             or turned_deg >= self.config.map_update_min_rotation_deg
         )
 
-    def _usable_points(self, scan: LidarScan) -> tuple[np.ndarray, np.ndarray | None, np.ndarray] | None:
-        """Finite points inside the range gate, in the base frame (float64), their times (None when the
-        scan has none) and which of the scan's points they are (a mask); None when the scan is malformed."""
+    def _usable_points(self, scan: LidarScan) -> tuple[np.ndarray, np.ndarray] | None:
+        """Finite points inside the range gate, in the base frame (float64), and which of the scan's points they
+        are (a mask); None when the scan is malformed (points and times of different lengths included)."""
         try:
             points = np.asarray(scan.points_xyz, dtype=np.float64)
             mount = np.asarray(scan.lidar_to_base, dtype=np.float64)
@@ -257,7 +257,7 @@ class KissIcpSource(PoseSource):
             return None
         if points.ndim != 2 or points.shape[1] != 3 or mount.shape != (4, 4) or not np.isfinite(mount).all():
             if points.size == 0 and mount.shape == (4, 4) and np.isfinite(mount).all():
-                return np.zeros((0, 3)), None, np.zeros(0, bool)  # an empty scan of any shape is empty, not malformed
+                return np.zeros((0, 3)), np.zeros(0, bool)  # an empty scan of any shape is empty, not malformed
             return None
         if times is not None and times.shape != (len(points),):
             return None
@@ -270,8 +270,7 @@ class KissIcpSource(PoseSource):
             low = points[:, 2] < self.config.min_point_height_m
             keep[np.flatnonzero(keep)[low]] = False
             points = points[~low]
-        times = None if times is None else times[keep]
-        return points, times, keep
+        return points, keep
 
     # -- helpers --
     def _count_rotation(self, seq) -> None:
